@@ -25,8 +25,11 @@ REF_RESOLUTION = 2048
 FFT_SIZES = (64, 128, 256, 512, 1024)
 WAVE_COUNTS = (4, 8, 16, 32, 64, 128, 256, 512)
 MESH_VERTICES = 128  # the viewport default grid Gerstner is evaluated on (128 × 128 points)
-DEFAULTS = {("FFT float32", 256): "render default", ("FFT float32", 128): "viewport default",
-            ("Gerstner", 64): "default (64 waves)"}
+DEFAULTS = {
+    ("FFT float32", 256): "render default",
+    ("FFT float32", 128): "viewport default",
+    ("Gerstner", 64): "default (64 waves)",
+}
 
 
 def _tilt_deg(normal):
@@ -46,9 +49,12 @@ def slope_distribution(k, energy):
     k_edges, a_edges = _k_bins()
     kn = np.hypot(k[:, 0], k[:, 1])
     keep = kn > 0
-    hist, _, _ = np.histogram2d(np.clip(kn[keep], k_edges[0], k_edges[-1] * 0.999),
-                                np.arctan2(k[keep, 1], k[keep, 0]), bins=(k_edges, a_edges),
-                                weights=kn[keep] ** 2 * energy[keep])
+    hist, _, _ = np.histogram2d(
+        np.clip(kn[keep], k_edges[0], k_edges[-1] * 0.999),
+        np.arctan2(k[keep, 1], k[keep, 0]),
+        bins=(k_edges, a_edges),
+        weights=kn[keep] ** 2 * energy[keep],
+    )
     return hist / hist.sum()
 
 
@@ -58,9 +64,10 @@ def fft_slope_distribution(ocean):
     kx, ky, h0, h0m, _ = ocean.modes
     w = np.where(ky > 0, 1.0, 0.5).ravel()
     k = np.stack([kx.ravel(), ky.ravel()], axis=1)
-    return slope_distribution(np.concatenate([k, -k]),
-                              np.concatenate([w * np.abs(h0.ravel()) ** 2,
-                                              w * np.abs(h0m.ravel()) ** 2]))
+    return slope_distribution(
+        np.concatenate([k, -k]),
+        np.concatenate([w * np.abs(h0.ravel()) ** 2, w * np.abs(h0m.ravel()) ** 2]),
+    )
 
 
 def _angle_deg(a, b):
@@ -116,11 +123,17 @@ def _scores(ref, per_time, step=None):
         d_max = max(d_max, float(dist.max()))
         a_sq.append(np.mean(ang**2))
         a_max = max(a_max, float(ang.max()))
-    out = {"tilt_error_deg": abs(float(np.mean(tilts)) - ref.tilt),
-           "hs_error": abs(4.0 * float(np.std(np.concatenate(heights))) - ref.hs) / ref.hs}
+    out = {
+        "tilt_error_deg": abs(float(np.mean(tilts)) - ref.tilt),
+        "hs_error": abs(4.0 * float(np.std(np.concatenate(heights))) - ref.hs) / ref.hs,
+    }
     if step is not None:
-        out.update(rms_disp=float(np.sqrt(np.mean(d_sq))) / ref.hs, max_disp=d_max / ref.hs,
-                   rms_angle_deg=float(np.sqrt(np.mean(a_sq))), max_angle_deg=a_max)
+        out.update(
+            rms_disp=float(np.sqrt(np.mean(d_sq))) / ref.hs,
+            max_disp=d_max / ref.hs,
+            rms_angle_deg=float(np.sqrt(np.mean(a_sq))),
+            max_angle_deg=a_max,
+        )
     return out
 
 
@@ -138,45 +151,86 @@ def run(log=print, quick=False):
         ocean = FFTOcean(sea(resolution=n))
         outputs = {"FFT float32": np.float32, "FFT float64": np.float64}
         repeats = 5 if quick else max(5, min(40, int(2e6 / n**2)))
-        ms = interleaved_ms({label: lambda i, d=d, o=ocean: o.evaluate(0.04 * i, FIELDS, d)
-                             for label, d in outputs.items()}, repeats)
+        ms = interleaved_ms(
+            {
+                label: lambda i, d=d, o=ocean: o.evaluate(0.04 * i, FIELDS, d)
+                for label, d in outputs.items()
+            },
+            repeats,
+        )
         exact = ocean.evaluate(TIMES[0], FIELDS, np.float64)
         for label, dtype in outputs.items():
             per_time = {t: ocean.evaluate(t, FIELDS, dtype) for t in TIMES}
-            precision = float(np.max(np.abs(per_time[TIMES[0]]["displacement"]
-                                            - exact["displacement"]))) / ref.hs
-            rows.append({"method": label, "setting": n, "points": n * n, "ms": ms[label],
-                         "float32_vs_float64": precision,
-                         "normal_f32_vs_f64_deg": float(np.max(_angle_deg(
-                             per_time[TIMES[0]]["normal"], exact["normal"]))),
-                         "spectral": _spectral_distance(ref, fft_slope_distribution(ocean)),
-                         **_scores(ref, per_time, REF_RESOLUTION // n)})
+            precision = (
+                float(np.max(np.abs(per_time[TIMES[0]]["displacement"] - exact["displacement"])))
+                / ref.hs
+            )
+            rows.append(
+                {
+                    "method": label,
+                    "setting": n,
+                    "points": n * n,
+                    "ms": ms[label],
+                    "float32_vs_float64": precision,
+                    "normal_f32_vs_f64_deg": float(
+                        np.max(_angle_deg(per_time[TIMES[0]]["normal"], exact["normal"]))
+                    ),
+                    "spectral": _spectral_distance(ref, fft_slope_distribution(ocean)),
+                    **_scores(ref, per_time, REF_RESOLUTION // n),
+                }
+            )
             log(f"  {label} N={n}: {ms[label]:.2f} ms")
     pts = _mesh_points()
     spacing = 200.0 / (MESH_VERTICES - 1)
     series = {"Gerstner": 0.0, "Gerstner, λ ≥ 2Δx (LOD)": 2 * spacing}
     for count in WAVE_COUNTS:
-        sets = {label: WaveSet.from_spectrum(sea(), count=count, min_wavelength=lam)
-                for label, lam in series.items()}
+        sets = {
+            label: WaveSet.from_spectrum(sea(), count=count, min_wavelength=lam)
+            for label, lam in series.items()
+        }
         repeats = 5 if quick else max(5, min(30, int(4096 / count)))
         # Timed as the add-on runs a mesh: the cos/sin(k·x) table is built once per mesh
         # (PointEvaluator), each frame is one matrix product; float32 as Blender gets it.
         meshes = {label: w.at(pts) for label, w in sets.items()}
-        ms = interleaved_ms({label: lambda i, m=m: m.evaluate(0.04 * i, FIELDS, np.float32)
-                             for label, m in meshes.items()}, repeats)
+        ms = interleaved_ms(
+            {
+                label: lambda i, m=m: m.evaluate(0.04 * i, FIELDS, np.float32)
+                for label, m in meshes.items()
+            },
+            repeats,
+        )
         for label, waves in sets.items():
             per_time = {t: meshes[label].evaluate(t, FIELDS, np.float32) for t in TIMES}
             exact = waves.evaluate(pts, TIMES[0], FIELDS, np.float64)
-            precision = float(np.max(np.abs(per_time[TIMES[0]]["displacement"]
-                                            - exact["displacement"]))) / ref.hs
-            spectral = _spectral_distance(ref, slope_distribution(
-                waves.wavevector, 0.5 * waves.amplitude**2))
-            rows.append({"method": label, "setting": count, "points": len(pts), "ms": ms[label],
-                         "float32_vs_float64": precision, "spectral": spectral,
-                         **_scores(ref, per_time)})
+            precision = (
+                float(np.max(np.abs(per_time[TIMES[0]]["displacement"] - exact["displacement"])))
+                / ref.hs
+            )
+            spectral = _spectral_distance(
+                ref, slope_distribution(waves.wavevector, 0.5 * waves.amplitude**2)
+            )
+            rows.append(
+                {
+                    "method": label,
+                    "setting": count,
+                    "points": len(pts),
+                    "ms": ms[label],
+                    "float32_vs_float64": precision,
+                    "spectral": spectral,
+                    **_scores(ref, per_time),
+                }
+            )
             log(f"  {label} {count} waves: {ms[label]:.2f} ms")
-    rows.sort(key=lambda r: (list(series).index(r["method"]) + 2 if r["method"] in series
-                             else 0 if r["method"] == "FFT float32" else 1, r["setting"]))
+    rows.sort(
+        key=lambda r: (
+            list(series).index(r["method"]) + 2
+            if r["method"] in series
+            else 0
+            if r["method"] == "FFT float32"
+            else 1,
+            r["setting"],
+        )
+    )
     for r in rows:
         r["default"] = DEFAULTS.get((r["method"], r["setting"]), "")
     return ref, rows
@@ -194,6 +248,7 @@ def pareto(rows, key):
 
     def dominates(o, r):
         return (o["ms"] <= TIME_MARGIN * r["ms"] and o[key] <= r[key]) or (
-            o["ms"] <= r["ms"] and o[key] <= ERROR_MARGIN * r[key])
+            o["ms"] <= r["ms"] and o[key] <= ERROR_MARGIN * r[key]
+        )
 
     return [r for r in pts if not any(o is not r and dominates(o, r) for o in pts)]

@@ -44,9 +44,18 @@ def _scene(n, resolutions, foam):
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = 24, 1.0
     scene.frame_set(1)
-    bpy.ops.ocean_gerstner.add(model="FFT", preset="moderate_sea", add_camera=False,
-                               add_sun=False, add_sky=False, size=TILE, tile_size=TILE,
-                               vertex_resolution=n + 1, resolution=str(n), foam_enabled=foam)
+    bpy.ops.ocean_gerstner.add(
+        model="FFT",
+        preset="moderate_sea",
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+        size=TILE,
+        tile_size=TILE,
+        vertex_resolution=n + 1,
+        resolution=str(n),
+        foam_enabled=foam,
+    )
     ours = bpy.context.view_layer.objects.active
     theirs = {}
     for r in resolutions:
@@ -68,8 +77,9 @@ def _scene(n, resolutions, foam):
         md.keyframe_insert("time", frame=0)
         md.time = 100000 / 24.0
         md.keyframe_insert("time", frame=100000)
-        channels = anim_utils.action_get_channelbag_for_slot(obj.animation_data.action,
-                                                             obj.animation_data.action_slot)
+        channels = anim_utils.action_get_channelbag_for_slot(
+            obj.animation_data.action, obj.animation_data.action_slot
+        )
         for fcurve in channels.fcurves:  # time = frame / 24 s
             for key in fcurve.keyframe_points:
                 key.interpolation = "LINEAR"
@@ -120,8 +130,15 @@ def _profile(scene, ours, theirs, start, count):
     stats = pstats.Stats(profiler).stats
 
     def cum(path_end, name):
-        return 1e3 * sum(v[3] for k, v in stats.items()
-                         if k[0].replace("\\", "/").endswith(path_end) and k[2] == name) / count
+        return (
+            1e3
+            * sum(
+                v[3]
+                for k, v in stats.items()
+                if k[0].replace("\\", "/").endswith(path_end) and k[2] == name
+            )
+            / count
+        )
 
     parts = {
         "frame_set (profiled)": 1e3 * wall / count,
@@ -140,15 +157,18 @@ def _profile(scene, ours, theirs, start, count):
         "  settings_values + ocean_params": cum("blender/properties.py", "settings_values")
         + cum("blender/properties.py", "ocean_params"),
     }
-    parts["Blender itself (frame_set − handlers)"] = (parts["frame_set (profiled)"]
-                                                      - parts["handlers (Python)"])
+    parts["Blender itself (frame_set − handlers)"] = (
+        parts["frame_set (profiled)"] - parts["handlers (Python)"]
+    )
     return parts
 
 
 def _bare_fft_ms(n, count=8):
     stack = np.zeros((count, n, n // 2 + 1), dtype=np.complex128)
-    return median_ms(lambda i: np.fft.irfft2(stack, s=(n, n), axes=(-2, -1), norm="forward"),
-                     repeats=max(5, min(30, int(4e6 / n**2))))
+    return median_ms(
+        lambda i: np.fft.irfft2(stack, s=(n, n), axes=(-2, -1), norm="forward"),
+        repeats=max(5, min(30, int(4e6 / n**2))),
+    )
 
 
 def _core_frame_ms(n, foam):
@@ -156,8 +176,10 @@ def _core_frame_ms(n, foam):
 
     ocean = FFTOcean(sea(resolution=n))
     fields = ("displacement", "normal", "jacobian") if foam else ("displacement", "normal")
-    return median_ms(lambda i: ocean.evaluate(i / 24.0, fields, np.float32),
-                     repeats=max(5, min(30, int(4e6 / n**2))))
+    return median_ms(
+        lambda i: ocean.evaluate(i / 24.0, fields, np.float32),
+        repeats=max(5, min(30, int(4e6 / n**2))),
+    )
 
 
 def run(log=print, quick=False):
@@ -174,8 +196,9 @@ def run(log=print, quick=False):
             for _ in range(blocks):
                 for key in samples:
                     obj = ours if key == "ours" else theirs[key]
-                    s, frame = _time_frames(scene, obj, [o for o in everything if o is not obj],
-                                            frame, per_block)
+                    s, frame = _time_frames(
+                        scene, obj, [o for o in everything if o is not obj], frame, per_block
+                    )
                     samples[key] += s
                     if key not in grids:
                         grids[key] = _grid_side(obj) - 1
@@ -183,16 +206,23 @@ def run(log=print, quick=False):
             bare = _bare_fft_ms(n)
             core = _core_frame_ms(n, foam)
             ours_ms = 1e3 * float(np.median(samples["ours"]))
-            row = {"n": n, "fields": label, "ours_ms": ours_ms,
-                   "ours_mean_ms": 1e3 * float(np.mean(samples["ours"])),
-                   "ours_grid": grids["ours"], "bare_irfft2x8_ms": bare, "core_frame_ms": core,
-                   "theirs": {}}
+            row = {
+                "n": n,
+                "fields": label,
+                "ours_ms": ours_ms,
+                "ours_mean_ms": 1e3 * float(np.mean(samples["ours"])),
+                "ours_grid": grids["ours"],
+                "bare_irfft2x8_ms": bare,
+                "core_frame_ms": core,
+                "theirs": {},
+            }
             for r in resolutions:
                 theirs_ms = 1e3 * float(np.median(samples[r]))
                 row["theirs"][r] = {"ms": theirs_ms, "grid": grids[r], "ratio": theirs_ms / ours_ms}
             rows.append(row)
             profiles.append({"n": n, "fields": label, "parts": prof})
-            theirs_text = ", ".join(f"r={r} ({v['grid']}²) {v['ms']:.1f} ms"
-                                    for r, v in row["theirs"].items())
+            theirs_text = ", ".join(
+                f"r={r} ({v['grid']}²) {v['ms']:.1f} ms" for r, v in row["theirs"].items()
+            )
             log(f"  {n}² {label}: ours {ours_ms:.1f} ms, modifier {theirs_text}")
     return rows, profiles

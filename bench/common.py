@@ -19,8 +19,17 @@ TIMES = (1.7, 23.4, 317.9)  # seconds: a few unrelated instants, so no phase is 
 def sea(**overrides):
     """OceanParams of the shipped moderate_sea preset (the operator's default), with overrides."""
     settings = json.loads(PRESET.read_text())["settings"]
-    fields = {"spectrum", "wind_speed", "wind_direction", "fetch", "spreading", "swell",
-              "tile_size", "choppiness", "seed"}
+    fields = {
+        "spectrum",
+        "wind_speed",
+        "wind_direction",
+        "fetch",
+        "spreading",
+        "swell",
+        "tile_size",
+        "choppiness",
+        "seed",
+    }
     values = {k: v for k, v in settings.items() if k in fields}
     values["resolution"] = int(settings["render_resolution"])
     values.update(overrides)
@@ -81,10 +90,18 @@ def versions():
 
 def git_revision():
     try:
-        rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain"],
-                               capture_output=True, text=True, check=True).stdout.strip()
+        rev = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(ROOT), "status", "--porcelain"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
         return rev + (" + uncommitted changes" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

@@ -23,11 +23,20 @@ def run(log=print, quick=False):
         for foam in (False, True):
             bpy.ops.wm.read_factory_settings(use_empty=True)
             updater.reset_caches()
-            bpy.ops.ocean_gerstner.add(model=model, preset="moderate_sea", size=TILE,
-                                       tile_size=TILE, vertex_resolution=N + 1,
-                                       resolution=str(N), wave_count=64, foam_enabled=foam,
-                                       add_camera=False, add_sun=False, add_sky=False,
-                                       add_horizon=False)
+            bpy.ops.ocean_gerstner.add(
+                model=model,
+                preset="moderate_sea",
+                size=TILE,
+                tile_size=TILE,
+                vertex_resolution=N + 1,
+                resolution=str(N),
+                wave_count=64,
+                foam_enabled=foam,
+                add_camera=False,
+                add_sun=False,
+                add_sky=False,
+                add_horizon=False,
+            )
             scene = bpy.context.scene
             for frame in range(1, 4):
                 scene.frame_set(frame)

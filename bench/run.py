@@ -13,9 +13,11 @@ from . import models as bench_models
 from .common import git_revision, machine, versions
 
 HERE = pathlib.Path(__file__).resolve().parent
-PANELS = (("rms_disp", "RMS displacement error / Hs (same sea, FFT only)"),
-          ("rms_angle_deg", "RMS normal angle error, degrees (same sea, FFT only)"),
-          ("spectral", "slope-spectrum distance to the reference (0..1)"))
+PANELS = (
+    ("rms_disp", "RMS displacement error / Hs (same sea, FFT only)"),
+    ("rms_angle_deg", "RMS normal angle error, degrees (same sea, FFT only)"),
+    ("spectral", "slope-spectrum distance to the reference (0..1)"),
+)
 
 
 def _plot(rows, path):
@@ -35,23 +37,42 @@ def _plot(rows, path):
             ax.plot([r["ms"] for r in pts], [r[key] for r in pts], "o-", label=m, ms=4)
             for r in pts:
                 if m != "FFT float64":  # it sits on float32's points: one label is enough
-                    ax.annotate(str(r["setting"]), (r["ms"], r[key]), fontsize=7,
-                                textcoords="offset points", xytext=(3, 3))
+                    ax.annotate(
+                        str(r["setting"]),
+                        (r["ms"], r[key]),
+                        fontsize=7,
+                        textcoords="offset points",
+                        xytext=(3, 3),
+                    )
                 if r["default"]:
                     ax.plot(r["ms"], r[key], "*", ms=16, mfc="none", mec="black")
-                    ax.annotate(r["default"], (r["ms"], r[key]), fontsize=7,
-                                textcoords="offset points", xytext=(6, -11))
+                    ax.annotate(
+                        r["default"],
+                        (r["ms"], r[key]),
+                        fontsize=7,
+                        textcoords="offset points",
+                        xytext=(6, -11),
+                    )
         frontier = sorted((r for r in rows if id(r) in front), key=lambda r: r["ms"])
-        ax.step([r["ms"] for r in frontier], [r[key] for r in frontier], where="post",
-                color="grey", lw=0.8, ls="--", label="Pareto front")
+        ax.step(
+            [r["ms"] for r in frontier],
+            [r[key] for r in frontier],
+            where="post",
+            color="grey",
+            lw=0.8,
+            ls="--",
+            label="Pareto front",
+        )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("median time per frame (ms)")
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
     axes[-1].legend(fontsize=7, loc="lower left")
-    fig.suptitle("ocean_gerstner: time per frame vs error (★ = shipped defaults; numbers = N or "
-                 "wave count)", fontsize=10)
+    fig.suptitle(
+        "ocean_gerstner: time per frame vs error (★ = shipped defaults; numbers = N or wave count)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -72,13 +93,19 @@ def _on_front(rows):
         for r in rows:
             if not (r["default"] and key in r):
                 continue
-            family = [o for o in rows if o["method"].split(",")[0].split(" ")[0]
-                      == r["method"].split(",")[0].split(" ")[0]]
+            family = [
+                o
+                for o in rows
+                if o["method"].split(",")[0].split(" ")[0]
+                == r["method"].split(",")[0].split(" ")[0]
+            ]
             own = accuracy.pareto(family, key)
             verdict = "**on**" if r in everything else "**not on**"
-            out.append(f"- {r['method']} {r['setting']} ({r['default']}), “{title}”: {verdict} "
-                       f"the front of all methods; {'on' if r in own else 'not on'} the front "
-                       f"of its own model ({r['method'].split(' ')[0]} settings only).")
+            out.append(
+                f"- {r['method']} {r['setting']} ({r['default']}), “{title}”: {verdict} "
+                f"the front of all methods; {'on' if r in own else 'not on'} the front "
+                f"of its own model ({r['method'].split(' ')[0]} settings only)."
+            )
     return out
 
 
@@ -105,7 +132,7 @@ def write_results(ctx, path):
         "",
         "Same scene, same tile (200 m) and grid cells, JONSWAP 10 m/s, choppiness 1, normals on;"
         " foam on in the second set (ours: persistent foam from the Jacobian; theirs: "
-        "`use_foam`). Ours: `bpy.ops.ocean_gerstner.add(model=\"FFT\", preset=\"moderate_sea\", "
+        '`use_foam`). Ours: `bpy.ops.ocean_gerstner.add(model="FFT", preset="moderate_sea", '
         "size=200, tile_size=200, vertex_resolution=N+1, resolution=str(N), foam_enabled=…)` "
         "(vertices on the FFT nodes). Theirs: an OCEAN modifier in GENERATE mode, "
         "`resolution = viewport_resolution = r` (grid r² cells per side), `time` keyed linearly "
@@ -121,24 +148,36 @@ def write_results(ctx, path):
             lines.append(
                 f"| {row['ours_grid']}² (modifier r={r}: {v['grid']}²) | {row['fields']} | "
                 f"{row['ours_ms']:.2f} | {v['ms']:.2f} | **{v['ratio']:.2f}×** | "
-                f"{row['core_frame_ms']:.2f} | {row['bare_irfft2x8_ms']:.2f} |")
+                f"{row['core_frame_ms']:.2f} | {row['bare_irfft2x8_ms']:.2f} |"
+            )
     # The conservative comparison per row: the modifier grid with the fewest cells.
-    verdicts = [(row, min(row["theirs"].values(), key=lambda v: v["grid"])["ratio"])
-                for row in ctx["blender"][0]]
-    missed = [f"{row['ours_grid']}² {row['fields']} ({ratio:.2f}×)" for row, ratio in verdicts
-              if ratio < 2.0]
+    verdicts = [
+        (row, min(row["theirs"].values(), key=lambda v: v["grid"])["ratio"])
+        for row in ctx["blender"][0]
+    ]
+    missed = [
+        f"{row['ours_grid']}² {row['fields']} ({ratio:.2f}×)"
+        for row, ratio in verdicts
+        if ratio < 2.0
+    ]
     lines += [
         "",
         "Target ours ≥ 2× faster with the same fields: "
-        + (f"**missed** at {', '.join(missed)}; met at every other size and field set."
-           if missed else "**met** at every size and field set.")
+        + (
+            f"**missed** at {', '.join(missed)}; met at every other size and field set."
+            if missed
+            else "**met** at every size and field set."
+        )
         + " (512²: against r = 22, the smaller grid.)",
         "",
         "The modifier has no 512² grid: r = 22 (484², fewer cells than ours, the conservative "
         "ratio) and r = 23 (529²) bracket it. Means of our frames (the foam lattice adds one "
         "Jacobian-only evaluation every 12 frames): "
-        + ", ".join(f"{r['ours_grid']}² {r['fields']}: {r['ours_mean_ms']:.2f} ms"
-                    for r in ctx["blender"][0]) + ".",
+        + ", ".join(
+            f"{r['ours_grid']}² {r['fields']}: {r['ours_mean_ms']:.2f} ms"
+            for r in ctx["blender"][0]
+        )
+        + ".",
         "",
         "“bare stacked irfft2 ×8” is numpy's `irfft2` of the 8 half-spectra a choppy frame with "
         "normals needs (h, Dx, Dy, ∂h/∂x, ∂h/∂y, ∂Dx/∂x, ∂Dy/∂y, ∂Dx/∂y), the same count, same "
@@ -153,8 +192,9 @@ def write_results(ctx, path):
     lines.append("| --- |" + " --- |" * len(profiles))
     for name in names:
         cells = " | ".join(f"{p['parts'][name]:.2f}" for p in profiles)
-        lines.append(f"| {name.strip() if not name.startswith(' ') else '↳ ' + name.strip()} | "
-                     f"{cells} |")
+        lines.append(
+            f"| {name.strip() if not name.startswith(' ') else '↳ ' + name.strip()} | {cells} |"
+        )
     lines += [
         "",
         "cProfile adds its own overhead (the profiled frame is slower than the timed one); read "
@@ -171,9 +211,11 @@ def write_results(ctx, path):
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in ctx["core"]:
-        lines.append(f"| {r['n']} | {r['old_ms']:.2f} | {r['new_ms']:.2f} | {r['serial_ms']:.2f} "
-                     f"| **{r['old_ms'] / r['new_ms']:.2f}×** | {r['max_diff']:.1e} | "
-                     f"{r['gather_old_ms']:.3f} | {r['gather_new_ms']:.3f} | {r['gather_same']} |")
+        lines.append(
+            f"| {r['n']} | {r['old_ms']:.2f} | {r['new_ms']:.2f} | {r['serial_ms']:.2f} "
+            f"| **{r['old_ms'] / r['new_ms']:.2f}×** | {r['max_diff']:.1e} | "
+            f"{r['gather_old_ms']:.3f} | {r['gather_new_ms']:.3f} | {r['gather_same']} |"
+        )
     lines += [
         "",
         "## 3. Time per frame against error",
@@ -218,7 +260,8 @@ def write_results(ctx, path):
             f"{_fmt(r.get('rms_disp'))} | {_fmt(r.get('max_disp'))} | "
             f"{_fmt(r.get('rms_angle_deg'))} | {_fmt(r.get('max_angle_deg'))} | "
             f"{_fmt(r['spectral'])} | {_fmt(r['tilt_error_deg'])} | {_fmt(r['hs_error'])} | "
-            f"{r['default'] or ''} |")
+            f"{r['default'] or ''} |"
+        )
     fft32 = [r for r in rows if r["method"] == "FFT float32"]
     gerstner = [r for r in rows if r["method"].startswith("Gerstner")]
     lines += [
@@ -272,18 +315,29 @@ def main(argv=None):
     acc = accuracy.run(quick=args.quick)
     print("per-frame update of each model at 256²")
     models = bench_models.run(quick=args.quick)
-    ctx = {"date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
-           "command": args.command,
-           "revision": git_revision(), "machine": machine(), "load_start": load_start,
-           "versions": versions(), "core": core, "blender": blender, "accuracy": acc,
-           "models": models,
-           "elapsed": time.time() - start}
+    ctx = {
+        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "command": args.command,
+        "revision": git_revision(),
+        "machine": machine(),
+        "load_start": load_start,
+        "versions": versions(),
+        "core": core,
+        "blender": blender,
+        "accuracy": acc,
+        "models": models,
+        "elapsed": time.time() - start,
+    }
     # A smoke run's numbers are not for the record: they go to out/, not over bench/'s files.
     dest = HERE.parent / "out" / "bench-quick" if args.quick else HERE
     dest.mkdir(parents=True, exist_ok=True)
-    (dest / "results.json").write_text(json.dumps(
-        {k: v for k, v in ctx.items() if k != "accuracy"} | {"accuracy": acc[1]},
-        indent=1, default=str))
+    (dest / "results.json").write_text(
+        json.dumps(
+            {k: v for k, v in ctx.items() if k != "accuracy"} | {"accuracy": acc[1]},
+            indent=1,
+            default=str,
+        )
+    )
     _plot(acc[1], dest / "time_vs_error.png")
     write_results(ctx, dest / "results.md")
     print(f"wrote {dest / 'results.md'} and {dest / 'time_vs_error.png'}")

@@ -25,8 +25,13 @@ def build(path=BLEND):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     if not hasattr(bpy.types.Object, "ocean_gerstner"):
         ocean_gerstner.register()
-    result = bpy.ops.ocean_gerstner.add(preset="tropical_swell", size=900.0, tile_size=300.0,
-                                        vertex_resolution=160, render_vertex_resolution=640)
+    result = bpy.ops.ocean_gerstner.add(
+        preset="tropical_swell",
+        size=900.0,
+        tile_size=300.0,
+        vertex_resolution=160,
+        render_vertex_resolution=640,
+    )
     if result != {"FINISHED"}:
         raise RuntimeError("could not add the demo ocean")
     scene = bpy.context.scene
@@ -38,8 +43,7 @@ def build(path=BLEND):
     cam.data.lens = 32.0
     scene.render.fps = 24
     # 16 samples and OpenImageDenoise: clean frames at a few seconds each on two CPU cores.
-    cli.configure(scene, engine="CYCLES", size=(480, 270), samples=16, frames=(1, 48),
-                  denoise=True)
+    cli.configure(scene, engine="CYCLES", size=(480, 270), samples=16, frames=(1, 48), denoise=True)
     scene.cycles.max_bounces = 6
     path.parent.mkdir(parents=True, exist_ok=True)
     bpy.ops.wm.save_as_mainfile(filepath=str(path), compress=True)

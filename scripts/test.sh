@@ -7,5 +7,6 @@ cd "$root"
 (VENV_NAME=.venv-numpy2 VENV_REQUIREMENTS=requirements-numpy2.txt source scripts/venv.sh \
   && python -m pytest -q -p no:cacheprovider tests/core tests/stress)
 source scripts/venv.sh
+ruff format --check .
 ruff check .
 python -m pytest "$@"

@@ -56,8 +56,14 @@ def run_python(code_or_args, env=None, timeout=300):
     """Run the venv's Python in a fresh process (a fresh Blender); returns CompletedProcess."""
     args = ["-c", code_or_args] if isinstance(code_or_args, str) else list(code_or_args)
     full_env = dict(os.environ, **(env or {}))
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True,
-                          timeout=timeout, env=full_env, cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=full_env,
+        cwd=ROOT,
+    )
 
 
 def read_png(path):

@@ -31,8 +31,7 @@ def _frames(text):
     a = int(m.group(1))
     b = int(m.group(2)) if m.group(2) is not None else a
     if b < a or b > 1_000_000:
-        raise argparse.ArgumentTypeError(
-            f"frames = {text!r}: need 0 <= A <= B <= 1000000")
+        raise argparse.ArgumentTypeError(f"frames = {text!r}: need 0 <= A <= B <= 1000000")
     return a, b
 
 
@@ -57,8 +56,10 @@ def _samples(text):
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="python -m ocean_gerstner",
-                                description="Ocean scenes rendered with the embedded Blender.")
+    p = argparse.ArgumentParser(
+        prog="python -m ocean_gerstner",
+        description="Ocean scenes rendered with the embedded Blender.",
+    )
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("presets", help="list the presets (shipped and user)")
     r = sub.add_parser("render", help="render PNG frames of a preset scene or a .blend file")
@@ -66,18 +67,43 @@ def parser():
     source.add_argument("--preset", help="preset to build the scene from (default moderate_sea)")
     source.add_argument("--blend", type=pathlib.Path, help="render this .blend file instead")
     r.add_argument("--model", choices=MODELS, help="override the preset's wave model")
-    r.add_argument("--frames", type=_frames, default=None,
-                   help="frame range A-B (default 1-24, or the file's range with --blend)")
-    r.add_argument("--engine", type=str.upper, choices=ENGINES, default=None,
-                   help="render engine (default CYCLES, or the file's with --blend)")
-    r.add_argument("--size", type=_size, default=None,
-                   help="image size WxH in pixels (default 480x270, or the file's)")
-    r.add_argument("--samples", type=_samples, default=None,
-                   help="samples per pixel (default 16, or the file's)")
-    r.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=None,
-                   help="Cycles denoising (default off, or the file's with --blend)")
-    r.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/render"),
-                   help="output folder for frame_####.png (default out/render)")
+    r.add_argument(
+        "--frames",
+        type=_frames,
+        default=None,
+        help="frame range A-B (default 1-24, or the file's range with --blend)",
+    )
+    r.add_argument(
+        "--engine",
+        type=str.upper,
+        choices=ENGINES,
+        default=None,
+        help="render engine (default CYCLES, or the file's with --blend)",
+    )
+    r.add_argument(
+        "--size",
+        type=_size,
+        default=None,
+        help="image size WxH in pixels (default 480x270, or the file's)",
+    )
+    r.add_argument(
+        "--samples",
+        type=_samples,
+        default=None,
+        help="samples per pixel (default 16, or the file's)",
+    )
+    r.add_argument(
+        "--denoise",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="Cycles denoising (default off, or the file's with --blend)",
+    )
+    r.add_argument(
+        "--out",
+        type=pathlib.Path,
+        default=pathlib.Path("out/render"),
+        help="output folder for frame_####.png (default out/render)",
+    )
     return p
 
 
@@ -191,9 +217,11 @@ def render_frames(scene, out_dir, log=print):
             leftover.unlink()
         tmp.rmdir()
     elapsed = times[-1] - times[0]
-    log(f"rendered {len(written)} frames ({scene.render.engine}, "
+    log(
+        f"rendered {len(written)} frames ({scene.render.engine}, "
         f"{scene.render.resolution_x}x{scene.render.resolution_y}) in {elapsed:.1f} s, "
-        f"{elapsed / max(len(written), 1):.2f} s/frame, to {out_dir}")
+        f"{elapsed / max(len(written), 1):.2f} s/frame, to {out_dir}"
+    )
     return written
 
 
@@ -222,8 +250,14 @@ def cmd_render(args):
             configure(scene, args.engine, args.size, args.samples, args.frames, args.denoise)
         else:
             scene = build_preset_scene(args.preset or "moderate_sea", args.model)
-            configure(scene, args.engine or "CYCLES", args.size or (480, 270),
-                      args.samples or 16, args.frames or (1, 24), bool(args.denoise))
+            configure(
+                scene,
+                args.engine or "CYCLES",
+                args.size or (480, 270),
+                args.samples or 16,
+                args.frames or (1, 24),
+                bool(args.denoise),
+            )
         if scene.camera is None:
             raise ValueError("the scene has no camera to render from")
         render_frames(scene, args.out)
@@ -236,7 +270,7 @@ def main(argv=None):
     if argv is None:
         argv = sys.argv[1:]
         if "--" in sys.argv:  # run by Blender: its own arguments come before "--"
-            argv = sys.argv[sys.argv.index("--") + 1:]
+            argv = sys.argv[sys.argv.index("--") + 1 :]
     args = parser().parse_args(argv)
     if args.command == "presets":
         return cmd_presets()

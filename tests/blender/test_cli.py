@@ -10,18 +10,21 @@ def cli(*args):
     return run_python(["-m", "ocean_gerstner", *args])
 
 
-@pytest.mark.parametrize("args, message", [
-    (["render", "--frames", "9-3"], "frames = '9-3'"),
-    (["render", "--frames", "one"], "frames = 'one'"),
-    (["render", "--size", "640"], "size = '640'"),
-    (["render", "--size", "2x2"], "size = '2x2'"),
-    (["render", "--samples", "0"], "samples = '0'"),
-    (["render", "--engine", "LUXCORE"], "invalid choice: 'LUXCORE'"),
-    (["render", "--model", "TROCHOID"], "invalid choice: 'TROCHOID'"),
-    (["render", "--preset", "calm_lake", "--blend", "x.blend"], "not allowed with"),
-    (["bake"], "invalid choice: 'bake'"),
-    ([], "required"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["render", "--frames", "9-3"], "frames = '9-3'"),
+        (["render", "--frames", "one"], "frames = 'one'"),
+        (["render", "--size", "640"], "size = '640'"),
+        (["render", "--size", "2x2"], "size = '2x2'"),
+        (["render", "--samples", "0"], "samples = '0'"),
+        (["render", "--engine", "LUXCORE"], "invalid choice: 'LUXCORE'"),
+        (["render", "--model", "TROCHOID"], "invalid choice: 'TROCHOID'"),
+        (["render", "--preset", "calm_lake", "--blend", "x.blend"], "not allowed with"),
+        (["bake"], "invalid choice: 'bake'"),
+        ([], "required"),
+    ],
+)
 def test_bad_arguments_exit_2_with_a_message(args, message):
     proc = cli(*args)
     assert proc.returncode == 2
@@ -43,6 +46,12 @@ def test_presets_lists_the_shipped_presets():
     proc = cli("presets")
     assert proc.returncode == 0, proc.stderr
     names = [line.split()[0] for line in proc.stdout.splitlines() if line and line[0] != " "]
-    for name in ("calm_lake", "moderate_sea", "north_atlantic_storm", "tropical_swell",
-                 "shallow_lagoon", "seed_report"):
+    for name in (
+        "calm_lake",
+        "moderate_sea",
+        "north_atlantic_storm",
+        "tropical_swell",
+        "shallow_lagoon",
+        "seed_report",
+    ):
         assert name in names

@@ -25,8 +25,10 @@ def _pixels(image):
 def _counts():
     import bpy
 
-    return {name: len(getattr(bpy.data, name)) for name in
-            ("objects", "meshes", "materials", "images", "node_groups", "lights", "cameras")}
+    return {
+        name: len(getattr(bpy.data, name))
+        for name in ("objects", "meshes", "materials", "images", "node_groups", "lights", "cameras")
+    }
 
 
 def test_lagoon_floor_shows_caustics_that_move_and_conserve_the_light(scene):
@@ -53,8 +55,10 @@ def test_lagoon_floor_shows_caustics_that_move_and_conserve_the_light(scene):
     # Its mean is the transmitted fraction of the sun's flux: 1 - F for a flat sea, a little
     # different for a wavy one (slopes turn facets towards and away from the sun).
     flat = 1 - water_fresnel(to_sun.z)
-    print(f"caustics: mean {a.mean():.4f} (flat sea 1 - F = {flat:.4f}), "
-          f"std/mean {a.std() / a.mean():.2f}, max/mean {a.max() / a.mean():.2f}")
+    print(
+        f"caustics: mean {a.mean():.4f} (flat sea 1 - F = {flat:.4f}), "
+        f"std/mean {a.std() / a.mean():.2f}, max/mean {a.max() / a.mean():.2f}"
+    )
     assert a.mean() == pytest.approx(flat, rel=0.05)
 
 
@@ -72,8 +76,9 @@ def test_floor_is_reused_hidden_when_off_and_caustics_only_when_shown(scene, mon
 
     calls = []
     real = floor.caustics.caustic_image
-    monkeypatch.setattr(floor.caustics, "caustic_image",
-                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    monkeypatch.setattr(
+        floor.caustics, "caustic_image", lambda *a, **k: calls.append(1) or real(*a, **k)
+    )
     scene.frame_set(3)
     assert len(calls) == 1
     obj.ocean_gerstner.caustics_enabled = False
@@ -110,8 +115,14 @@ def test_tile_foam_image_is_the_tile_foam_only_when_asked(scene):
 
     from ocean_gerstner.core import FFTOcean, foam
 
-    obj = _add(preset="north_atlantic_storm", size=800.0, vertex_resolution=257, add_camera=False,
-               add_sky=False, add_sun=False)
+    obj = _add(
+        preset="north_atlantic_storm",
+        size=800.0,
+        vertex_resolution=257,
+        add_camera=False,
+        add_sky=False,
+        add_sun=False,
+    )
     s = obj.ocean_gerstner
     scene.frame_set(6)
     assert "Ocean Foam" not in bpy.data.images
@@ -135,8 +146,14 @@ def test_hidden_oceans_are_not_updated_for_what_hides_them(scene, tmp_path):
     from ocean_gerstner import cli
 
     shown = _add(size=50.0, vertex_resolution=12, render_vertex_resolution=24)
-    hidden = _add(size=50.0, vertex_resolution=12, render_vertex_resolution=24,
-                  add_camera=False, add_sun=False, add_sky=False)
+    hidden = _add(
+        size=50.0,
+        vertex_resolution=12,
+        render_vertex_resolution=24,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     scene.frame_set(1)
     hidden.hide_viewport = True
     before = positions(hidden)
@@ -152,8 +169,7 @@ def test_hidden_oceans_are_not_updated_for_what_hides_them(scene, tmp_path):
     def record(sc, *_args):
         seen.update({o.name: len(o.data.vertices) for o in (shown, hidden)})
 
-    cli.configure(scene, engine="CYCLES", size=(16, 16), samples=1, frames=(2, 2),
-                  denoise=False)
+    cli.configure(scene, engine="CYCLES", size=(16, 16), samples=1, frames=(2, 2), denoise=False)
     bpy.app.handlers.render_post.append(record)
     try:
         cli.render_frames(scene, tmp_path, log=lambda line: None)
@@ -163,7 +179,8 @@ def test_hidden_oceans_are_not_updated_for_what_hides_them(scene, tmp_path):
 
 
 def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_computed(
-        scene, monkeypatch):
+    scene, monkeypatch
+):
     from ocean_gerstner.blender import engines
 
     built, asked = [], []
@@ -178,8 +195,9 @@ def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_compu
             return super().evaluate(t, fields, dtype)
 
     monkeypatch.setattr(engines, "FFTOcean", Counting)
-    obj = _add(preset="moderate_sea", vertex_resolution=16, add_camera=False, add_sky=False,
-               add_sun=False)
+    obj = _add(
+        preset="moderate_sea", vertex_resolution=16, add_camera=False, add_sky=False, add_sun=False
+    )
     s = obj.ocean_gerstner
     s.foam_enabled = False
     for frame in range(1, 6):
@@ -202,14 +220,21 @@ def test_auto_detail_keeps_the_measured_error_within_the_budget(scene):
     from ocean_gerstner.blender.properties import ocean_params, settings_values
     from ocean_gerstner.core import FFTOcean, spectra
 
-    obj = _add(preset="moderate_sea", size=200.0, tile_size=200.0, vertex_resolution=257,
-               resolution="256", add_camera=False, add_sun=False, add_sky=False)
+    obj = _add(
+        preset="moderate_sea",
+        size=200.0,
+        tile_size=200.0,
+        vertex_resolution=257,
+        resolution="256",
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     s = obj.ocean_gerstner
     fps = scene.render.fps / scene.render.fps_base
     reference = FFTOcean(ocean_params(settings_values(s)))
     omega = np.linspace(0.02, 40.0, 200001)
-    hs = spectra.significant_wave_height(spectra.frequency_spectrum(reference.params, omega),
-                                         omega)
+    hs = spectra.significant_wave_height(spectra.frequency_spectrum(reference.params, omega), omega)
     s.use_tolerance = True
     chosen = []
     for tolerance in (0.02, 0.06):

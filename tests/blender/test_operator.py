@@ -27,19 +27,26 @@ def _core_expectation(settings, rest, t, resolution=None):
     shorter than two vertex spacings: Gerstner sets stop there."""
     from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet
 
-    p = OceanParams(spectrum=settings.spectrum, wind_speed=settings.wind_speed,
-                    wind_direction=settings.wind_direction, fetch=settings.fetch,
-                    depth=settings.depth if settings.use_finite_depth else math.inf,
-                    spreading=settings.spreading, swell=settings.swell,
-                    tile_size=settings.tile_size,
-                    resolution=resolution or int(settings.resolution),
-                    choppiness=settings.choppiness, seed=settings.seed)
+    p = OceanParams(
+        spectrum=settings.spectrum,
+        wind_speed=settings.wind_speed,
+        wind_direction=settings.wind_direction,
+        fetch=settings.fetch,
+        depth=settings.depth if settings.use_finite_depth else math.inf,
+        spreading=settings.spreading,
+        swell=settings.swell,
+        tile_size=settings.tile_size,
+        resolution=resolution or int(settings.resolution),
+        choppiness=settings.choppiness,
+        seed=settings.seed,
+    )
     if settings.model == "FFT":
         f = FFTOcean(p).sample(rest, t, fields=("displacement", "normal"))
     elif settings.model == "GERSTNER":
         spacing = settings.size / (settings.vertex_resolution - 1)
-        w = WaveSet.from_spectrum(p, count=settings.wave_count, steepness=settings.steepness,
-                                  min_wavelength=2 * spacing)
+        w = WaveSet.from_spectrum(
+            p, count=settings.wave_count, steepness=settings.steepness, min_wavelength=2 * spacing
+        )
         f = w.evaluate(rest, t, fields=("displacement", "normal"))
     else:
         f = WaveSet.seed_report().evaluate(rest, t, fields=("displacement", "normal"))
@@ -58,14 +65,18 @@ def test_default_call_builds_a_renderable_moderate_sea(scene):
     n = s.vertex_resolution
     assert len(obj.data.vertices) == n * n and len(obj.data.polygons) == (n - 1) ** 2
     assert obj.data.materials[0].name == "Ocean Water"
-    for name, kind in (("ocean_normal", "FLOAT_VECTOR"), ("ocean_foam", "FLOAT"),
-                       ("ocean_rest", "FLOAT_VECTOR")):
+    for name, kind in (
+        ("ocean_normal", "FLOAT_VECTOR"),
+        ("ocean_foam", "FLOAT"),
+        ("ocean_rest", "FLOAT_VECTOR"),
+    ):
         attr = obj.data.attributes[name]
         assert (attr.data_type, attr.domain) == (kind, "POINT")
     assert scene.camera is not None and scene.camera.type == "CAMERA"
     assert [o.data.type for o in scene.objects if o.type == "LIGHT"] == ["SUN"]
     assert scene.world is not None and any(
-        node.bl_idname == "ShaderNodeTexSky" for node in scene.world.node_tree.nodes)
+        node.bl_idname == "ShaderNodeTexSky" for node in scene.world.node_tree.nodes
+    )
     assert scene.render.use_lock_interface
     # The camera sees the sea: the ocean's centre is in front of it (its -Z axis).
     bpy.context.view_layer.update()
@@ -77,8 +88,16 @@ def test_default_call_builds_a_renderable_moderate_sea(scene):
 @pytest.mark.parametrize("model", ["FFT", "GERSTNER", "SEED_REPORT"])
 def test_positions_after_frame_set_equal_the_core(scene, model):
     # 129 vertices over one 150 m tile: the mesh shows the preset's whole 128² FFT tile.
-    obj = _add(model=model, size=150.0, tile_size=150.0, vertex_resolution=129, wave_count=24,
-               add_camera=False, add_sun=False, add_sky=False)
+    obj = _add(
+        model=model,
+        size=150.0,
+        tile_size=150.0,
+        vertex_resolution=129,
+        wave_count=24,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     s = obj.ocean_gerstner
     rest = _rest(s.size, s.vertex_resolution)
     np.testing.assert_allclose(attribute(obj, "ocean_rest", 3)[:, :2], rest, atol=1e-4)
@@ -97,8 +116,14 @@ def test_positions_after_frame_set_equal_the_core(scene, model):
 
 
 def test_time_speed_and_offset(scene):
-    obj = _add(model="SEED_REPORT", size=60.0, vertex_resolution=16, add_camera=False,
-               add_sun=False, add_sky=False)
+    obj = _add(
+        model="SEED_REPORT",
+        size=60.0,
+        vertex_resolution=16,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     s = obj.ocean_gerstner
     s.time_speed = 0.5
     s.time_offset = 3.0
@@ -109,8 +134,7 @@ def test_time_speed_and_offset(scene):
 
 
 def test_a_frame_does_not_depend_on_the_frames_before(scene):
-    obj = _add(size=100.0, vertex_resolution=32, add_camera=False, add_sun=False,
-               add_sky=False)
+    obj = _add(size=100.0, vertex_resolution=32, add_camera=False, add_sun=False, add_sky=False)
     scene.frame_set(40)
     first = positions(obj), attribute(obj, "ocean_foam", 1)
     for frame in (3, 90, 41, 39, 0):
@@ -127,8 +151,15 @@ def test_a_frame_does_not_depend_on_the_frames_before(scene):
 def test_fft_tiles_across_a_plane_larger_than_the_tile(scene):
     # size = 2 L and 2m + 1 vertices per side: vertex i and i + m are one tile apart.
     m = 20
-    obj = _add(model="FFT", size=200.0, tile_size=100.0, vertex_resolution=2 * m + 1,
-               add_camera=False, add_sun=False, add_sky=False)
+    obj = _add(
+        model="FFT",
+        size=200.0,
+        tile_size=100.0,
+        vertex_resolution=2 * m + 1,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     scene.frame_set(5)
     n = 2 * m + 1
     disp = (positions(obj) - np.c_[_rest(200.0, n), np.zeros(n * n)]).reshape(n, n, 3)
@@ -140,8 +171,13 @@ def test_fft_tiles_across_a_plane_larger_than_the_tile(scene):
 def test_render_uses_the_render_resolutions(scene):
     from ocean_gerstner.blender import updater
 
-    obj = _add(vertex_resolution=24, render_vertex_resolution=48, add_camera=False,
-               add_sun=False, add_sky=False)
+    obj = _add(
+        vertex_resolution=24,
+        render_vertex_resolution=48,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     assert len(obj.data.vertices) == 24 * 24
     updater.on_render_init(scene)
     try:
@@ -156,8 +192,7 @@ def test_render_uses_the_render_resolutions(scene):
 def test_settings_edit_updates_the_mesh_and_unchanged_frames_are_skipped(scene):
     from ocean_gerstner.blender import updater
 
-    obj = _add(size=80.0, vertex_resolution=20, add_camera=False, add_sun=False,
-               add_sky=False)
+    obj = _add(size=80.0, vertex_resolution=20, add_camera=False, add_sun=False, add_sky=False)
     before = positions(obj)
     obj.ocean_gerstner.wind_speed = 14.0  # the update callback re-evaluates at once
     assert not np.array_equal(positions(obj), before)
@@ -183,8 +218,10 @@ def test_a_failure_while_building_leaves_the_scene_unchanged(scene, monkeypatch)
         raise ValueError("resolution = 4096 needs more memory than the budget allows")
 
     monkeypatch.setattr(updater._engines, "get", refuse)
-    counts = {name: len(getattr(bpy.data, name)) for name in
-              ("objects", "meshes", "cameras", "lights", "worlds", "materials")}
+    counts = {
+        name: len(getattr(bpy.data, name))
+        for name in ("objects", "meshes", "cameras", "lights", "worlds", "materials")
+    }
     with pytest.raises(RuntimeError, match="needs more memory"):
         bpy.ops.ocean_gerstner.add()
     assert {name: len(getattr(bpy.data, name)) for name in counts} == counts
@@ -194,8 +231,7 @@ def test_a_failure_while_building_leaves_the_scene_unchanged(scene, monkeypatch)
 def test_core_errors_in_updates_are_reported_not_raised(scene, monkeypatch):
     from ocean_gerstner.blender import updater
 
-    obj = _add(size=50.0, vertex_resolution=12, add_camera=False, add_sun=False,
-               add_sky=False)
+    obj = _add(size=50.0, vertex_resolution=12, add_camera=False, add_sun=False, add_sky=False)
 
     def refuse(*args, **kwargs):
         raise ValueError("wind_speed = 61 is outside the allowed range [0, 60]")
@@ -231,8 +267,15 @@ def test_the_fft_tile_never_exceeds_what_the_mesh_can_show(scene):
     """40 vertices over 150 m (3.85 m apart) on a 200 m tile show 52 cells per tile: the
     engine takes 50 (52 = 4·13 is a slow FFT size; 50 = 2·5² is the largest even 2-3-5 size
     below) instead of the preset's 128, so no wave shorter than two vertex spacings is made."""
-    obj = _add(model="FFT", size=150.0, tile_size=200.0, vertex_resolution=40,
-               add_camera=False, add_sun=False, add_sky=False)
+    obj = _add(
+        model="FFT",
+        size=150.0,
+        tile_size=200.0,
+        vertex_resolution=40,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     s = obj.ocean_gerstner
     assert s.resolution == "128"
     scene.frame_set(9)
@@ -249,8 +292,15 @@ def test_gerstner_without_room_for_its_table_sums_directly(scene, monkeypatch):
     from ocean_gerstner.blender import engines
 
     monkeypatch.setattr(engines, "POINT_TABLE_BUDGET", 0)
-    obj = _add(model="GERSTNER", size=120.0, vertex_resolution=33, wave_count=16,
-               add_camera=False, add_sun=False, add_sky=False)
+    obj = _add(
+        model="GERSTNER",
+        size=120.0,
+        vertex_resolution=33,
+        wave_count=16,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
     scene.frame_set(11)
     fps = scene.render.fps / scene.render.fps_base
     want, _ = _core_expectation(obj.ocean_gerstner, _rest(120.0, 33), 11 / fps)
@@ -267,8 +317,15 @@ def test_each_ocean_has_its_water_and_all_share_one_node_group(scene):
     oceans = [o for o in bpy.data.objects if o.ocean_gerstner.is_ocean]
     assert [g.name for g in bpy.data.node_groups] == ["Ocean Water"]
     assert sorted(m.name for m in bpy.data.materials) == sorted(f"{o.name} Water" for o in oceans)
-    colours = {tuple(o.data.materials[0].node_tree.nodes["Ocean Water"].inputs["Water Color"]
-                     .default_value[:3]) for o in oceans}
+    colours = {
+        tuple(
+            o.data.materials[0]
+            .node_tree.nodes["Ocean Water"]
+            .inputs["Water Color"]
+            .default_value[:3]
+        )
+        for o in oceans
+    }
     assert len(colours) == 2  # the storm keeps its own water colour next to the two lakes
     horizons = [o for o in bpy.data.objects if o.parent in oceans and o.name.endswith("Horizon")]
     assert len(horizons) == 3

@@ -8,16 +8,23 @@ import pytest
 
 pytestmark = pytest.mark.blender
 
-SHIPPED = ("calm_lake", "moderate_sea", "north_atlantic_storm", "tropical_swell",
-           "shallow_lagoon", "seed_report")
+SHIPPED = (
+    "calm_lake",
+    "moderate_sea",
+    "north_atlantic_storm",
+    "tropical_swell",
+    "shallow_lagoon",
+    "seed_report",
+)
 G = 9.81
 
 
 def _add(preset, **kwargs):
     import bpy
 
-    assert bpy.ops.ocean_gerstner.add(preset=preset, add_camera=False, add_sun=False,
-                                      add_sky=False, **kwargs) == {"FINISHED"}
+    assert bpy.ops.ocean_gerstner.add(
+        preset=preset, add_camera=False, add_sun=False, add_sky=False, **kwargs
+    ) == {"FINISHED"}
     return bpy.context.view_layer.objects.active
 
 
@@ -88,17 +95,25 @@ def test_foam_presets_whiten_the_sea_as_much_as_real_whitecaps(scene, name):
     v = presets_io.load(presets_io.path_of(name))
     assert v["foam_enabled"]
     ocean = FFTOcean(ocean_params(v, render=True))
-    white = np.mean([foam.coverage(ocean.evaluate(t, fields=("jacobian",))["jacobian"],
-                                   threshold=v["foam_threshold"]) >= 0.5
-                     for t in (1.0, 4.5, 9.0, 14.5)])
+    white = np.mean(
+        [
+            foam.coverage(
+                ocean.evaluate(t, fields=("jacobian",))["jacobian"], threshold=v["foam_threshold"]
+            )
+            >= 0.5
+            for t in (1.0, 4.5, 9.0, 14.5)
+        ]
+    )
     expected = 3.84e-6 * v["wind_speed"] ** 3.41
     assert expected / 2 < white < 2 * expected, (white, expected)
 
 
-@pytest.mark.parametrize("name", ["calm_lake", "moderate_sea", "north_atlantic_storm",
-                                  "shallow_lagoon", "tropical_swell"])
+@pytest.mark.parametrize(
+    "name",
+    ["calm_lake", "moderate_sea", "north_atlantic_storm", "shallow_lagoon", "tropical_swell"],
+)
 def test_the_wave_height_a_preset_promises_is_the_one_it_makes(scene, name):
-    """"Hs about X" in a description is 4·sqrt(m0) of the preset's spectrum (within 10 %), and
+    """ "Hs about X" in a description is 4·sqrt(m0) of the preset's spectrum (within 10 %), and
     the mean over seeds of its rendered tile's 4·std(height) agrees with both."""
     import re
 
@@ -113,11 +128,12 @@ def test_the_wave_height_a_preset_promises_is_the_one_it_makes(scene, name):
     v = presets_io.load(path)
     params = ocean_params(v, render=True)
     omega = np.linspace(0.02, 40.0, 400001)
-    hs_spectrum = spectra.significant_wave_height(spectra.frequency_spectrum(params, omega),
-                                                  omega)
+    hs_spectrum = spectra.significant_wave_height(spectra.frequency_spectrum(params, omega), omega)
     assert hs_spectrum == pytest.approx(hs_promised, rel=0.1)
-    tiles = [FFTOcean(ocean_params(dict(v, seed=seed))).evaluate(0.0, fields=("displacement",))
-             for seed in range(6)]
+    tiles = [
+        FFTOcean(ocean_params(dict(v, seed=seed))).evaluate(0.0, fields=("displacement",))
+        for seed in range(6)
+    ]
     hs_tiles = np.mean([4 * t["displacement"][..., 2].std() for t in tiles])
     assert hs_tiles == pytest.approx(hs_promised, rel=0.15)
 
@@ -127,18 +143,21 @@ def _write(path, doc):
     return path
 
 
-@pytest.mark.parametrize("doc, field", [
-    ('{"settings": {"wind_speed": 10', "JSON"),
-    ({"settings": {"wind_speed": 500.0}}, "wind_speed"),
-    ({"settings": {"wind_speed": "fast"}}, "wind_speed"),
-    ({"settings": {"spectrum": "bretschneider"}}, "spectrum"),
-    ({"settings": {"resolution": 100}}, "resolution"),
-    ({"settings": {"water_colour": [0, 0, 1]}}, "water_colour"),
-    ({"settings": {"water_color": [0, 0]}}, "water_color"),
-    ({"settings": {"foam_enabled": 1}}, "foam_enabled"),
-    ({"settings": {"seed": 1.5}}, "seed"),
-    ({"wind_speed": 10.0}, "settings"),
-])
+@pytest.mark.parametrize(
+    "doc, field",
+    [
+        ('{"settings": {"wind_speed": 10', "JSON"),
+        ({"settings": {"wind_speed": 500.0}}, "wind_speed"),
+        ({"settings": {"wind_speed": "fast"}}, "wind_speed"),
+        ({"settings": {"spectrum": "bretschneider"}}, "spectrum"),
+        ({"settings": {"resolution": 100}}, "resolution"),
+        ({"settings": {"water_colour": [0, 0, 1]}}, "water_colour"),
+        ({"settings": {"water_color": [0, 0]}}, "water_color"),
+        ({"settings": {"foam_enabled": 1}}, "foam_enabled"),
+        ({"settings": {"seed": 1.5}}, "seed"),
+        ({"wind_speed": 10.0}, "settings"),
+    ],
+)
 def test_bad_preset_file_is_refused_naming_file_and_field(scene, tmp_path, doc, field):
     import bpy
 
@@ -180,7 +199,8 @@ def test_user_preset_round_trip_is_atomic_and_outside_the_addon(scene):
     other = _add("moderate_sea", vertex_resolution=12)
     presets_io.apply(other.ocean_gerstner, "my_lake")
     assert other.ocean_gerstner.wind_speed == pytest.approx(4.5)
-    assert presets_io.settings_values(other.ocean_gerstner) == \
-        presets_io.settings_values(obj.ocean_gerstner)
+    assert presets_io.settings_values(other.ocean_gerstner) == presets_io.settings_values(
+        obj.ocean_gerstner
+    )
     with pytest.raises(presets_io.PresetError, match="preset name"):
         presets_io.save(obj.ocean_gerstner, "../escape")

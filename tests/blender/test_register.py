@@ -71,17 +71,22 @@ print("INSTALLED", user)
 
 
 def test_extension_builds_validates_installs_and_enables(tmp_path):
-    build = subprocess.run(["bash", str(ROOT / "scripts" / "build_extension.sh"),
-                            str(tmp_path / "dist")], capture_output=True, text=True, cwd=ROOT,
-                           timeout=300)
+    build = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "build_extension.sh"), str(tmp_path / "dist")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert build.returncode == 0, build.stderr
     zip_path = pathlib.Path(build.stdout.strip().splitlines()[-1])
     assert zip_path.is_file() and zip_path.suffix == ".zip"
     assert "Success parsing TOML" in build.stderr  # the validate step ran and passed
     script = tmp_path / "install.py"
     script.write_text(INSTALL)
-    proc = run_python([str(script), str(zip_path)],
-                      env={"BLENDER_USER_RESOURCES": str(tmp_path / "user")})
+    proc = run_python(
+        [str(script), str(zip_path)], env={"BLENDER_USER_RESOURCES": str(tmp_path / "user")}
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "INSTALLED" in proc.stdout
     installed = tmp_path / "user" / "extensions" / "user_default" / "ocean_gerstner"

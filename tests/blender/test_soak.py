@@ -20,10 +20,14 @@ def _rss_bytes():
 def _inventory():
     import bpy
 
-    blocks = {name: len(getattr(bpy.data, name)) for name in
-              ("objects", "meshes", "materials", "images", "node_groups", "texts", "lights")}
-    handlers = {name: len(getattr(bpy.app.handlers, name)) for name in
-                ("frame_change_post", "depsgraph_update_post", "load_post", "render_init")}
+    blocks = {
+        name: len(getattr(bpy.data, name))
+        for name in ("objects", "meshes", "materials", "images", "node_groups", "texts", "lights")
+    }
+    handlers = {
+        name: len(getattr(bpy.app.handlers, name))
+        for name in ("frame_change_post", "depsgraph_update_post", "load_post", "render_init")
+    }
     return blocks, handlers
 
 
@@ -32,8 +36,9 @@ def test_two_thousand_frames_leak_nothing(scene):
 
     # Every per-frame path at once: FFT geometry, persistent foam, the tile foam image and the
     # floor's caustics; small grids so the 2000 frames take seconds.
-    assert bpy.ops.ocean_gerstner.add(preset="shallow_lagoon", vertex_resolution=33,
-                                      resolution="32", foam_enabled=True) == {"FINISHED"}
+    assert bpy.ops.ocean_gerstner.add(
+        preset="shallow_lagoon", vertex_resolution=33, resolution="32", foam_enabled=True
+    ) == {"FINISHED"}
     obj = bpy.context.object
     obj.ocean_gerstner.foam_image = True
     # Warm up until the foam history holds its 64 lattice times (0.5 s apart: 768 frames).
@@ -50,8 +55,10 @@ def test_two_thousand_frames_leak_nothing(scene):
     traced_growth = tracemalloc.get_traced_memory()[0] - traced_before
     tracemalloc.stop()
     rss_growth = _rss_bytes() - rss_before
-    print(f"soak: 2000 frames after warm-up, Python heap {traced_growth / 2**10:+.0f} KiB, "
-          f"RSS {rss_growth / 2**20:+.1f} MiB")
+    print(
+        f"soak: 2000 frames after warm-up, Python heap {traced_growth / 2**10:+.0f} KiB, "
+        f"RSS {rss_growth / 2**20:+.1f} MiB"
+    )
     assert _inventory() == before
     # Python keeps up to 2000 freed tuples of each size on free lists, which tracemalloc still
     # counts (seen: ~2000 × 128 B + 2000 × 64 B); a leak of one 32² foam array per frame would

@@ -41,8 +41,9 @@ def sun(zenith_deg, azimuth_deg=0.0):
 def test_fresnel_matches_textbook_and_normal_incidence():
     assert c.fresnel_dielectric(1.0) == pytest.approx(((N_WATER - 1) / (N_WATER + 1)) ** 2)
     theta = np.radians([10, 30, 50, 70, 85, 89])
-    np.testing.assert_allclose(c.fresnel_dielectric(np.cos(theta)), fresnel_by_angles(theta),
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        c.fresnel_dielectric(np.cos(theta)), fresnel_by_angles(theta), rtol=1e-10
+    )
 
 
 def test_refraction_obeys_snell():
@@ -89,8 +90,7 @@ def test_energy_matches_transmitted_flux_of_a_sinusoid(amplitude, zenith):
     ds = np.sqrt(1 + hx**2)
     cos_i = np.clip((-hx * s[0] + s[2]) / ds, 0, 1)
     theta = np.arccos(cos_i)
-    transmitted = np.where(cos_i > 0, cos_i * (1 - fresnel_by_angles(np.maximum(theta, 1e-9))),
-                           0.0)
+    transmitted = np.where(cos_i > 0, cos_i * (1 - fresnel_by_angles(np.maximum(theta, 1e-9))), 0.0)
     y = transmitted * ds  # trapezoid rule (np.trapz is gone in numpy 2, np.trapezoid new)
     expected = np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)) / (tile * s[2])
     assert img.mean() == pytest.approx(expected, rel=0.01)
@@ -101,8 +101,7 @@ def test_energy_of_a_choppy_fft_tile_with_folds():
     p = OceanParams(resolution=64, tile_size=50.0, wind_speed=9.0, choppiness=1.0)
     f = FFTOcean(p).evaluate(4.0, fields=("displacement", "normal", "jacobian"))
     s = sun(25, 70)
-    img = c.caustic_image(f["displacement"], f["normal"], 50.0, 4.0, s,
-                          jacobian=f["jacobian"])
+    img = c.caustic_image(f["displacement"], f["normal"], 50.0, 4.0, s, jacobian=f["jacobian"])
     # Transmitted flux per patch, summed independently of the splat: ∫(ŝ·n)(1-F) J/n_z dA.
     nrm = f["normal"].reshape(-1, 3)
     cos_i = np.clip(nrm @ s, 0, 1)
@@ -137,11 +136,18 @@ def test_focusing_peaks_near_the_focal_depth_then_diffuses():
     assert peaks[3] < peaks[2] and peaks[4] < peaks[2]
 
 
-@pytest.mark.parametrize("kwargs,name", [
-    ({"depth": 0.0}, "depth"), ({"depth": float("nan")}, "depth"),
-    ({"tile_size": -1.0}, "tile_size"), ({"sun_direction": (1.0, 0.0, -0.2)}, "sun_direction"),
-    ({"ior": 0.5}, "ior"), ({"resolution": 1}, "resolution"), ({"sample_blur": -1}, "sample_blur"),
-])
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        ({"depth": 0.0}, "depth"),
+        ({"depth": float("nan")}, "depth"),
+        ({"tile_size": -1.0}, "tile_size"),
+        ({"sun_direction": (1.0, 0.0, -0.2)}, "sun_direction"),
+        ({"ior": 0.5}, "ior"),
+        ({"resolution": 1}, "resolution"),
+        ({"sample_blur": -1}, "sample_blur"),
+    ],
+)
 def test_bad_input_names_the_parameter(kwargs, name):
     disp, normal = sinusoid(8, 1.0, 0.01)
     args = {"tile_size": 1.0, "depth": 1.0, **kwargs}

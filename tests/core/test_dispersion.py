@@ -14,11 +14,13 @@ def test_deep_and_shallow_limits():
     np.testing.assert_allclose(dispersion.angular_frequency(k), np.sqrt(G * k), rtol=1e-15)
     h = 0.5
     small = k[k * h < 0.01]
-    np.testing.assert_allclose(dispersion.angular_frequency(small, h), small * np.sqrt(G * h),
-                               rtol=1e-4)
+    np.testing.assert_allclose(
+        dispersion.angular_frequency(small, h), small * np.sqrt(G * h), rtol=1e-4
+    )
     big = k[k * 50 > 20]
-    np.testing.assert_allclose(dispersion.angular_frequency(big, 50.0), np.sqrt(G * big),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        dispersion.angular_frequency(big, 50.0), np.sqrt(G * big), rtol=1e-12
+    )
 
 
 def test_capillary_term_matches_kelvin_minimum_phase_speed():
@@ -35,10 +37,11 @@ def test_capillary_term_matches_kelvin_minimum_phase_speed():
 def test_group_velocity_is_the_derivative(depth, capillary):
     k = np.geomspace(1e-2, 50, 40)
     dk = k * 1e-6
-    numeric = (dispersion.angular_frequency(k + dk, depth, capillary)
-               - dispersion.angular_frequency(k - dk, depth, capillary)) / (2 * dk)
-    np.testing.assert_allclose(dispersion.group_velocity(k, depth, capillary), numeric,
-                               rtol=1e-6)
+    numeric = (
+        dispersion.angular_frequency(k + dk, depth, capillary)
+        - dispersion.angular_frequency(k - dk, depth, capillary)
+    ) / (2 * dk)
+    np.testing.assert_allclose(dispersion.group_velocity(k, depth, capillary), numeric, rtol=1e-6)
 
 
 def test_group_velocity_limits():
@@ -59,12 +62,22 @@ def test_space_time_spectrum_lies_on_the_dispersion_curve(depth):
     # Heights of a wind sea on the whole grid over time; the 3-D (t, x, y) FFT puts the energy of
     # each wave vector at the ω of the dispersion relation, to within one frequency bin.
     n, size = 64, 400.0
-    p = OceanParams(spectrum="jonswap", wind_speed=12.0, fetch=3e5, depth=depth,
-                    spreading="hasselmann", tile_size=size, resolution=n, choppiness=0.0, seed=3)
+    p = OceanParams(
+        spectrum="jonswap",
+        wind_speed=12.0,
+        fetch=3e5,
+        depth=depth,
+        spreading="hasselmann",
+        tile_size=size,
+        resolution=n,
+        choppiness=0.0,
+        seed=3,
+    )
     ocean = FFTOcean(p)
     frames, dt = 512, 0.25
-    heights = np.stack([ocean.evaluate(i * dt, ("displacement",))["displacement"][..., 2]
-                        for i in range(frames)])
+    heights = np.stack(
+        [ocean.evaluate(i * dt, ("displacement",))["displacement"][..., 2] for i in range(frames)]
+    )
     window = np.hanning(frames)[:, None, None]
     spec = np.abs(np.fft.fftn(heights * window)) ** 2
     # h ∝ e^{i(k·x − ωt)}: numpy's forward FFT (e^{−i}) puts it at time bin −ω, space bin +k.

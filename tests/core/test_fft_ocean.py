@@ -21,20 +21,31 @@ def _heights(p, seeds, t=0.0):
 def test_fully_developed_pm_tiles_have_the_pm_height(u10):
     # Tile = 8 peak wavelengths, so the grid resolves the peak and the tail.
     wp = spectra.peak_frequency(OceanParams(spectrum="pierson_moskowitz", wind_speed=u10))
-    p = OceanParams(spectrum="pierson_moskowitz", wind_speed=u10, resolution=256,
-                    tile_size=8 * 2 * math.pi * G / wp**2, choppiness=0.0)
+    p = OceanParams(
+        spectrum="pierson_moskowitz",
+        wind_speed=u10,
+        resolution=256,
+        tile_size=8 * 2 * math.pi * G / wp**2,
+        choppiness=0.0,
+    )
     hs = np.mean([4 * h.std() for h in _heights(p, range(20))])
     assert hs == pytest.approx(0.2202 * u10**2 / G, rel=0.03)
 
 
-@pytest.mark.parametrize(("name", "depth", "spread"), [("jonswap", math.inf, "hasselmann"),
-                                                       ("tma", 8.0, "donelan_banner"),
-                                                       ("phillips", math.inf, "cos2s")])
+@pytest.mark.parametrize(
+    ("name", "depth", "spread"),
+    [
+        ("jonswap", math.inf, "hasselmann"),
+        ("tma", 8.0, "donelan_banner"),
+        ("phillips", math.inf, "cos2s"),
+    ],
+)
 def test_tile_height_variance_is_m0(name, depth, spread):
     p0 = OceanParams(spectrum=name, wind_speed=9.0, fetch=40e3, depth=depth, spreading=spread)
     wp = spectra.peak_frequency(p0)
-    p = OceanParams.from_dict({**p0.to_dict(), "tile_size": 8 * 2 * math.pi * G / wp**2,
-                               "resolution": 256})
+    p = OceanParams.from_dict(
+        {**p0.to_dict(), "tile_size": 8 * 2 * math.pi * G / wp**2, "resolution": 256}
+    )
     omega = np.linspace(1e-3, 60 * wp, 600001)
     m0 = np.sum(spectra.frequency_spectrum(p, omega)) * (omega[1] - omega[0])
     hs = np.mean([4 * h.std() for h in _heights(p, range(20))])
@@ -43,8 +54,14 @@ def test_tile_height_variance_is_m0(name, depth, spread):
 
 @pytest.mark.parametrize("wind_direction", [0.0, 2.2, -1.0])
 def test_waves_travel_downwind(wind_direction):
-    p = OceanParams(wind_speed=10.0, wind_direction=wind_direction, tile_size=300.0,
-                    resolution=128, choppiness=0.0, seed=5)
+    p = OceanParams(
+        wind_speed=10.0,
+        wind_direction=wind_direction,
+        tile_size=300.0,
+        resolution=128,
+        choppiness=0.0,
+        seed=5,
+    )
     o = FFTOcean(p)
     dt = 1.0
     h0 = o.evaluate(10.0, ("displacement",))["displacement"][..., 2]
@@ -75,8 +92,9 @@ def test_normals_and_jacobian_match_derivatives_of_the_returned_surface(chop):
     p = OceanParams(wind_speed=14.0, tile_size=150.0, resolution=128, choppiness=chop, seed=2)
     f = FFTOcean(p).evaluate(7.5)
     d = f["displacement"]
-    deriv = {(c, a): _spectral_derivative(d[..., c], p.tile_size, a)
-             for c in range(3) for a in range(2)}
+    deriv = {
+        (c, a): _spectral_derivative(d[..., c], p.tile_size, a) for c in range(3) for a in range(2)
+    }
     rx = np.stack([1 + deriv[0, 0], deriv[1, 0], deriv[2, 0]], axis=-1)
     ry = np.stack([deriv[0, 1], 1 + deriv[1, 1], deriv[2, 1]], axis=-1)
     n = np.cross(rx, ry)
@@ -122,8 +140,10 @@ def test_deterministic_whatever_the_call_order():
         b.evaluate(t)
     second = b.evaluate(4.0)
     for name in first:
-        assert hashlib.sha256(first[name].tobytes()).digest() == \
-            hashlib.sha256(second[name].tobytes()).digest()
+        assert (
+            hashlib.sha256(first[name].tobytes()).digest()
+            == hashlib.sha256(second[name].tobytes()).digest()
+        )
     other_seed = FFTOcean(OceanParams(resolution=64, seed=12)).evaluate(4.0)
     assert not np.array_equal(other_seed["displacement"], first["displacement"])
 

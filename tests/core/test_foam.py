@@ -10,8 +10,9 @@ from ocean_gerstner.core import foam
 
 def test_coverage_is_zero_above_threshold_and_one_well_below():
     j = np.array([1.5, 0.4, 0.25, 0.1, -0.5])
-    np.testing.assert_allclose(foam.coverage(j, threshold=0.4, softness=0.3),
-                               [0.0, 0.0, 0.5, 1.0, 1.0])
+    np.testing.assert_allclose(
+        foam.coverage(j, threshold=0.4, softness=0.3), [0.0, 0.0, 0.5, 1.0, 1.0]
+    )
 
 
 def _pulse(t):
@@ -50,8 +51,10 @@ def test_foam_does_not_depend_on_which_frames_came_before():
         np.testing.assert_array_equal(a, c)
 
 
-@pytest.mark.parametrize(("name", "value"), [("threshold", 5.0), ("softness", 0.0),
-                                             ("decay_time", -1.0), ("decay_time", math.nan)])
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("threshold", 5.0), ("softness", 0.0), ("decay_time", -1.0), ("decay_time", math.nan)],
+)
 def test_bad_settings_are_refused(name, value):
     kwargs = {"threshold": 0.4, "softness": 0.3, "decay_time": 2.0, name: value}
     with pytest.raises(ValueError, match=f"{name} = "):

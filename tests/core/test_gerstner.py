@@ -105,12 +105,13 @@ def test_normals_tangents_and_jacobian_are_exact_derivatives():
     n = np.cross(rx, ry)
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     assert np.degrees(np.arccos(np.clip(np.sum(n * f["normal"], 1), -1, 1))).max() < 1e-3
-    np.testing.assert_allclose(f["tangent"], rx / np.linalg.norm(rx, axis=1, keepdims=True),
-                               atol=1e-7)
-    np.testing.assert_allclose(f["binormal"], ry / np.linalg.norm(ry, axis=1, keepdims=True),
-                               atol=1e-7)
-    np.testing.assert_allclose(f["jacobian"], rx[:, 0] * ry[:, 1] - rx[:, 1] * ry[:, 0],
-                               atol=1e-7)
+    np.testing.assert_allclose(
+        f["tangent"], rx / np.linalg.norm(rx, axis=1, keepdims=True), atol=1e-7
+    )
+    np.testing.assert_allclose(
+        f["binormal"], ry / np.linalg.norm(ry, axis=1, keepdims=True), atol=1e-7
+    )
+    np.testing.assert_allclose(f["jacobian"], rx[:, 0] * ry[:, 1] - rx[:, 1] * ry[:, 0], atol=1e-7)
 
 
 @pytest.mark.parametrize("count", [4, 16, 64, 256])
@@ -171,8 +172,7 @@ def test_point_evaluator_matches_the_direct_sum(t):
     want = waves.evaluate(pts, t)
     got = PointEvaluator(waves, pts).evaluate(t)
     scale = waves.amplitude.sum()
-    np.testing.assert_allclose(got["displacement"], want["displacement"], rtol=0,
-                               atol=2e-6 * scale)
+    np.testing.assert_allclose(got["displacement"], want["displacement"], rtol=0, atol=2e-6 * scale)
     for name in ("normal", "tangent", "binormal"):
         np.testing.assert_allclose(got[name], want[name], rtol=0, atol=2e-6)
     np.testing.assert_allclose(got["jacobian"], want["jacobian"], rtol=0, atol=2e-6)

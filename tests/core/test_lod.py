@@ -15,12 +15,24 @@ from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, dispersion, lod,
 G = 9.81
 PRESETS = {
     "jonswap_deep": OceanParams(tile_size=200.0, choppiness=0.0),
-    "tma_shallow_swell": OceanParams(spectrum="tma", depth=5.0, spreading="donelan_banner",
-                                     swell=0.5, wind_speed=15.0, tile_size=400.0),
-    "pm_small_tile": OceanParams(spectrum="pierson_moskowitz", spreading="cos2s", wind_speed=5.0,
-                                 tile_size=50.0, wind_direction=0.7),
-    "phillips_gale": OceanParams(spectrum="phillips", spreading="none", wind_speed=25.0,
-                                 tile_size=1000.0),
+    "tma_shallow_swell": OceanParams(
+        spectrum="tma",
+        depth=5.0,
+        spreading="donelan_banner",
+        swell=0.5,
+        wind_speed=15.0,
+        tile_size=400.0,
+    ),
+    "pm_small_tile": OceanParams(
+        spectrum="pierson_moskowitz",
+        spreading="cos2s",
+        wind_speed=5.0,
+        tile_size=50.0,
+        wind_direction=0.7,
+    ),
+    "phillips_gale": OceanParams(
+        spectrum="phillips", spreading="none", wind_speed=25.0, tile_size=1000.0
+    ),
 }
 SEEDS = range(3)
 
@@ -40,18 +52,20 @@ def _heights(p, n, seed):
 def _measured_fft_error(p, n, n_ref):
     """RMS over seeds and nodes of (N tile − N_ref tile) at the N tile's nodes, over Hs."""
     step = n_ref // n
-    sq = [np.mean((_heights(p, n_ref, s)[::step, ::step] - _heights(p, n, s)) ** 2)
-          for s in SEEDS]
+    sq = [np.mean((_heights(p, n_ref, s)[::step, ::step] - _heights(p, n, s)) ** 2) for s in SEEDS]
     return math.sqrt(np.mean(sq)) / _hs(p)
 
 
-@pytest.mark.parametrize(("tile", "spacing", "pow2", "even"), [
-    (200.0, 0.5, 256, 400),      # 400 vertices per tile
-    (200.0, 0.3, 512, 666),      # 666.7: rounded down
-    (10.0, 1.0, 16, 16),         # coarser than the engine's minimum: the minimum
-    (1e5, 0.01, 4096, 4096),     # finer than its maximum: the maximum
-    (64.0, 1.0, 64, 64),         # exact
-])
+@pytest.mark.parametrize(
+    ("tile", "spacing", "pow2", "even"),
+    [
+        (200.0, 0.5, 256, 400),  # 400 vertices per tile
+        (200.0, 0.3, 512, 666),  # 666.7: rounded down
+        (10.0, 1.0, 16, 16),  # coarser than the engine's minimum: the minimum
+        (1e5, 0.01, 4096, 4096),  # finer than its maximum: the maximum
+        (64.0, 1.0, 64, 64),  # exact
+    ],
+)
 def test_mesh_resolution_is_what_the_mesh_can_show(tile, spacing, pow2, even):
     assert lod.mesh_resolution(tile, spacing) == pow2
     assert lod.mesh_resolution(tile, spacing, power_of_two=False) == even
@@ -111,8 +125,9 @@ def test_without_a_mesh_the_error_is_against_unlimited_resolution():
     assert e[0] / e[1] == pytest.approx(2.0, rel=0.05)
     assert e[1] / e[2] == pytest.approx(2.0, rel=0.05)
     # And it is the mesh-relative error once the mesh is far finer than both tiles.
-    assert math.hypot(lod.fft_error(p, 64, p.tile_size / 4096), lod.fft_error(p, 4096)) == \
-        pytest.approx(lod.fft_error(p, 64), rel=1e-6)
+    assert math.hypot(
+        lod.fft_error(p, 64, p.tile_size / 4096), lod.fft_error(p, 4096)
+    ) == pytest.approx(lod.fft_error(p, 64), rel=1e-6)
 
 
 @pytest.mark.parametrize("name", PRESETS)
@@ -162,19 +177,28 @@ def test_a_calm_needs_nothing():
     assert lod.gerstner_error(p, 1) == 0.0 and lod.gerstner_count(p, 0.01) == 1
 
 
-@pytest.mark.parametrize(("call", "match"), [
-    (lambda: lod.fft_resolution(OceanParams(), 0.0), r"tolerance = 0.0 is outside .*\(0, 1\]"),
-    (lambda: lod.fft_resolution(OceanParams(), 1.5), r"tolerance = 1.5 is outside"),
-    (lambda: lod.gerstner_count(OceanParams(), math.nan), r"tolerance = nan"),
-    (lambda: lod.gerstner_count(OceanParams(), "0.1"), r"tolerance = '0.1' must be a number"),
-    (lambda: lod.mesh_resolution(200.0, 0.0), r"vertex_spacing = 0.0 is outside .*\(0, inf\)"),
-    (lambda: lod.mesh_resolution(200.0, math.inf), r"vertex_spacing = inf is outside"),
-    (lambda: lod.mesh_resolution(-1.0, 1.0), r"tile_size = -1.0 is outside"),
-    (lambda: lod.min_wavelength(-2.0), r"vertex_spacing = -2.0 is outside"),
-    (lambda: lod.fft_error(OceanParams(), 17), r"resolution = 17 must be an even integer in "
-                                               r"\[16, 4096\]"),
-    (lambda: lod.gerstner_error(OceanParams(), 0), r"count = 0 must be an integer in \[1, 4096\]"),
-])
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: lod.fft_resolution(OceanParams(), 0.0), r"tolerance = 0.0 is outside .*\(0, 1\]"),
+        (lambda: lod.fft_resolution(OceanParams(), 1.5), r"tolerance = 1.5 is outside"),
+        (lambda: lod.gerstner_count(OceanParams(), math.nan), r"tolerance = nan"),
+        (lambda: lod.gerstner_count(OceanParams(), "0.1"), r"tolerance = '0.1' must be a number"),
+        (lambda: lod.mesh_resolution(200.0, 0.0), r"vertex_spacing = 0.0 is outside .*\(0, inf\)"),
+        (lambda: lod.mesh_resolution(200.0, math.inf), r"vertex_spacing = inf is outside"),
+        (lambda: lod.mesh_resolution(-1.0, 1.0), r"tile_size = -1.0 is outside"),
+        (lambda: lod.min_wavelength(-2.0), r"vertex_spacing = -2.0 is outside"),
+        (
+            lambda: lod.fft_error(OceanParams(), 17),
+            r"resolution = 17 must be an even integer in "
+            r"\[16, 4096\]",
+        ),
+        (
+            lambda: lod.gerstner_error(OceanParams(), 0),
+            r"count = 0 must be an integer in \[1, 4096\]",
+        ),
+    ],
+)
 def test_bad_arguments_name_the_parameter_value_and_range(call, match):
     with pytest.raises(ValueError, match=match):
         call()

@@ -13,9 +13,11 @@ CORE = pathlib.Path(ocean_gerstner.core.__file__).parent
 
 def test_imports_without_bpy():
     # bpy = None in sys.modules makes any `import bpy` raise ImportError.
-    code = ("import sys; sys.modules['bpy'] = None; import ocean_gerstner, ocean_gerstner.core; "
-            "from ocean_gerstner.core import OceanParams, FFTOcean, WaveSet, spectra, dispersion; "
-            "print(sorted(m for m, v in sys.modules.items() if m.startswith('bpy') and v))")
+    code = (
+        "import sys; sys.modules['bpy'] = None; import ocean_gerstner, ocean_gerstner.core; "
+        "from ocean_gerstner.core import OceanParams, FFTOcean, WaveSet, spectra, dispersion; "
+        "print(sorted(m for m, v in sys.modules.items() if m.startswith('bpy') and v))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

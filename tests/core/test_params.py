@@ -51,8 +51,15 @@ def test_bad_value_names_field_value_and_range(field, value, allowed):
 
 
 def test_infinite_depth_and_extremes_are_accepted():
-    p = OceanParams(depth=math.inf, wind_speed=0.0, fetch=1.0, tile_size=1e4, swell=1.0,
-                    resolution=16, choppiness=10.0)
+    p = OceanParams(
+        depth=math.inf,
+        wind_speed=0.0,
+        fetch=1.0,
+        tile_size=1e4,
+        swell=1.0,
+        resolution=16,
+        choppiness=10.0,
+    )
     assert p.depth == math.inf
     assert OceanParams(wind_speed=60.0, fetch=1e7, depth=0.1, resolution=4096).fetch == 1e7
 

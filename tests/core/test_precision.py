@@ -36,9 +36,12 @@ def test_gerstner_at_a_million_seconds():
     pts = np.random.default_rng(0).uniform(0, 200, (1000, 2))
     got = w.evaluate(pts, T, ("displacement",), dtype=np.float32)["displacement"]
     ld = np.longdouble
-    theta = (pts.astype(ld) @ w.wavevector.T.astype(ld)) - w.omega.astype(ld) * ld(T) \
+    theta = (
+        (pts.astype(ld) @ w.wavevector.T.astype(ld))
+        - w.omega.astype(ld) * ld(T)
         + w.phase.astype(ld)
-    ref_z = (np.cos(np.remainder(theta, 2 * np.pi).astype(np.float64)) @ w.amplitude)
+    )
+    ref_z = np.cos(np.remainder(theta, 2 * np.pi).astype(np.float64)) @ w.amplitude
     hs = 4 * np.sqrt(np.sum(w.amplitude**2) / 2)
     assert np.max(np.abs(got[:, 2] - ref_z)) < 1e-4 * hs
     assert hs == pytest.approx(4 * np.sqrt(np.sum(w.amplitude**2 / 2)))

@@ -57,6 +57,7 @@ class _TransformLog:
             if depth == 0:
                 self.outputs.append(result)
             return result
+
         return wrapped
 
     def fields(self, references):
@@ -69,8 +70,12 @@ class _TransformLog:
                 continue
             for piece in out.reshape((-1,) + out.shape[-2:]):
                 parts = [piece.real, piece.imag] if np.iscomplexobj(piece) else [piece]
-                found += [name for part in parts for name, ref in references.items()
-                          if _same_field(part, ref)]
+                found += [
+                    name
+                    for part in parts
+                    for name, ref in references.items()
+                    if _same_field(part, ref)
+                ]
         return found
 
 
@@ -80,17 +85,24 @@ def _same_field(part, ref):
     atol = 1e-9 * np.abs(ref).max()
     return any(np.allclose(v, ref, rtol=0, atol=atol) for v in (part, part.T))
 
-@pytest.mark.parametrize(("fields", "chop", "expected"), [
-    (("displacement",), 0.0, {"h"}),
-    (("displacement",), 1.0, {"h", "dx", "dy"}),
-    (("normal",), 0.0, {"h_x", "h_y"}),
-    (("normal",), 1.0, {"h_x", "h_y", "dx_x", "dy_y", "dx_y"}),
-    (("jacobian",), 0.0, set()),  # J = 1 without horizontal displacement: nothing to transform
-    (("jacobian",), 1.0, {"dx_x", "dy_y", "dx_y"}),
-    (("displacement", "jacobian"), 0.0, {"h"}),
-    (("displacement", "normal", "jacobian"), 1.3,
-     {"h", "dx", "dy", "h_x", "h_y", "dx_x", "dy_y", "dx_y"}),
-])
+
+@pytest.mark.parametrize(
+    ("fields", "chop", "expected"),
+    [
+        (("displacement",), 0.0, {"h"}),
+        (("displacement",), 1.0, {"h", "dx", "dy"}),
+        (("normal",), 0.0, {"h_x", "h_y"}),
+        (("normal",), 1.0, {"h_x", "h_y", "dx_x", "dy_y", "dx_y"}),
+        (("jacobian",), 0.0, set()),  # J = 1 without horizontal displacement: nothing to transform
+        (("jacobian",), 1.0, {"dx_x", "dy_y", "dx_y"}),
+        (("displacement", "jacobian"), 0.0, {"h"}),
+        (
+            ("displacement", "normal", "jacobian"),
+            1.3,
+            {"h", "dx", "dy", "h_x", "h_y", "dx_x", "dy_y", "dx_y"},
+        ),
+    ],
+)
 def test_fft_transforms_only_the_fields_the_outputs_need(monkeypatch, fields, chop, expected):
     ocean = FFTOcean(OceanParams(resolution=32, tile_size=60.0, choppiness=chop, seed=4))
     references = _reference_fields(ocean, T)
@@ -111,6 +123,7 @@ def test_h0_and_dispersion_are_computed_once_per_ocean(monkeypatch):
         def wrapped(*args, **kwargs):
             calls[name] += 1
             return fn(*args, **kwargs)
+
         monkeypatch.setattr(module, name, wrapped)
 
     counting(spectra, "wavevector_spectrum")
@@ -132,6 +145,7 @@ def test_gerstner_computes_normals_only_when_asked(monkeypatch):
     def wrapped(*args, **kwargs):
         count["unit_vectors"] += 1
         return real(*args, **kwargs)
+
     monkeypatch.setattr(gerstner, "unit_vectors", wrapped)
     w = WaveSet.from_spectrum(OceanParams(), 16)
     pts = np.random.default_rng(0).uniform(0, 50, (100, 2))

@@ -21,8 +21,9 @@ def test_fully_developed_pm_height(u10):
     omega = np.linspace(1e-3, 40.0, 400001)
     hs = 4 * math.sqrt(_m0(spectra.pierson_moskowitz(omega, u10), omega))
     assert hs == pytest.approx(0.2202 * u10**2 / G, rel=0.03)
-    assert spectra.significant_wave_height(spectra.pierson_moskowitz(omega, u10), omega) \
-        == pytest.approx(hs, rel=1e-6)
+    assert spectra.significant_wave_height(
+        spectra.pierson_moskowitz(omega, u10), omega
+    ) == pytest.approx(hs, rel=1e-6)
 
 
 def test_pm_peak_is_where_the_spectrum_peaks():
@@ -128,8 +129,9 @@ def test_log_gamma_matches_the_standard_library():
 
 @pytest.mark.parametrize("name", ["jonswap", "tma"])
 def test_wavevector_spectrum_integrates_to_m0(name):
-    p = OceanParams(spectrum=name, wind_speed=10.0, fetch=100e3, depth=15.0, swell=0.3,
-                    wind_direction=0.8)
+    p = OceanParams(
+        spectrum=name, wind_speed=10.0, fetch=100e3, depth=15.0, swell=0.3, wind_direction=0.8
+    )
     m0 = spectra.spectral_moment_m0(p)
     k = np.linspace(-1.5, 1.5, 1501)
     kx, ky = np.meshgrid(k, k, indexing="ij")

@@ -79,8 +79,10 @@ def test_reflectance_follows_fresnel_for_water_from_normal_to_grazing(scene, tmp
         px = _render_linear(scene, tmp_path / f"{mode}_{degrees:.0f}.exr")
         value = float(px.mean())
         got.append(value)
-        print(f"fresnel {mode} {degrees:.0f}°: rendered {value:.4f}, "
-              f"formula {expected(math.cos(theta)):.4f}")
+        print(
+            f"fresnel {mode} {degrees:.0f}°: rendered {value:.4f}, "
+            f"formula {expected(math.cos(theta)):.4f}"
+        )
         assert value == pytest.approx(expected(math.cos(theta)), abs=2e-3), degrees
     assert got[0] == pytest.approx(0.0204, abs=1e-3)  # ((n - 1)/(n + 1))² for n = 1.333
     assert all(a < b for a, b in zip(got, got[1:], strict=False)) and got[-1] > 0.3
@@ -94,11 +96,16 @@ def test_foam_shows_where_the_surface_is_compressed(scene, tmp_path):
     from ocean_gerstner import cli
 
     n = 65
-    assert bpy.ops.ocean_gerstner.add(preset="north_atlantic_storm", size=200.0,
-                                      tile_size=200.0, vertex_resolution=n,
-                                      render_vertex_resolution=n, resolution="64",
-                                      render_resolution="64",
-                                      add_camera=False) == {"FINISHED"}
+    assert bpy.ops.ocean_gerstner.add(
+        preset="north_atlantic_storm",
+        size=200.0,
+        tile_size=200.0,
+        vertex_resolution=n,
+        render_vertex_resolution=n,
+        resolution="64",
+        render_resolution="64",
+        add_camera=False,
+    ) == {"FINISHED"}
     obj = bpy.data.objects["Ocean"]
     obj.ocean_gerstner.foam_decay_time = 0.0  # foam of this frame alone
     cam = bpy.data.objects.new("top", bpy.data.cameras.new("top"))
@@ -107,8 +114,9 @@ def test_foam_shows_where_the_surface_is_compressed(scene, tmp_path):
     cam.location = (0.0, 0.0, 100.0)
     scene.collection.objects.link(cam)
     scene.camera = cam
-    cli.configure(scene, engine="CYCLES", size=(n - 1, n - 1), samples=8, frames=(3, 3),
-                  denoise=False)
+    cli.configure(
+        scene, engine="CYCLES", size=(n - 1, n - 1), samples=8, frames=(3, 3), denoise=False
+    )
     (path,) = cli.render_frames(scene, tmp_path, log=lambda line: None)
     img = read_png(path).mean(axis=2)  # rows from the bottom (y up), columns x
     scene.frame_set(3)  # the animation render put the scene back on its first frame
@@ -117,8 +125,10 @@ def test_foam_shows_where_the_surface_is_compressed(scene, tmp_path):
     clear = foam == 0
     assert jac_low.mean() > 0.01 and clear.mean() > 0.3
     # Horizontal (choppy) displacement moves vertices by up to a few pixels: compare regions.
-    print(f"foam: {jac_low.mean():.1%} of pixels foamy, brightness {img[jac_low].mean():.3f} "
-          f"against {img[clear].mean():.3f} over clear water")
+    print(
+        f"foam: {jac_low.mean():.1%} of pixels foamy, brightness {img[jac_low].mean():.3f} "
+        f"against {img[clear].mean():.3f} over clear water"
+    )
     assert img[jac_low].mean() > 1.3 * img[clear].mean()
 
     from ocean_gerstner.blender.properties import ocean_params, settings_values
@@ -156,8 +166,20 @@ def test_preset_scene_with_foam_and_floor_renders_water_coloured(tmp_path, engin
     blend = tmp_path / "sea.blend"
     proc = run_python(["-c", _PRESET_SCENE, str(blend)])
     assert proc.returncode == 0, proc.stderr[-3000:]
-    proc = run_python(["-m", "ocean_gerstner", "render", "--blend", str(blend), "--engine",
-                       engine, "--out", str(tmp_path / "out")], timeout=400)
+    proc = run_python(
+        [
+            "-m",
+            "ocean_gerstner",
+            "render",
+            "--blend",
+            str(blend),
+            "--engine",
+            engine,
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        timeout=400,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "frame 5 (1/1)" in proc.stdout and "s/frame" in proc.stdout
     assert ("BLENDER_EEVEE" if engine == "EEVEE" else "CYCLES") in proc.stdout

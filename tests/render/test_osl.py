@@ -19,13 +19,34 @@ pytestmark = [pytest.mark.blender, pytest.mark.render]
 F32 = float(np.finfo(np.float32).eps)
 T_LARGE = 1.0e5 + 0.37  # s: float32 ω·t would be off by ~10⁻² rad here
 EXPECTED_SOCKETS = {
-    "water_bsdf": ({"WaterColor", "Roughness", "IOR", "Normal", "Foam", "FoamColor",
-                    "ShadowPass"}, {"BSDF", "Fresnel"}),
-    "caustic_foam": ({"Position", "Foam", "FoamStrength", "FoamScale", "FoamBreakup",
-                      "CausticScale", "Sharpness", "Intensity", "Time", "LoopTime"},
-                     {"FoamMask", "Caustic", "CausticColor"}),
-    "gerstner_displacement": ({"Count", "Time"} | {f"{f}_{i}" for i in range(32) for f in (
-        "amplitude", "kx", "ky", "omega", "phase", "steepness")}, {"Offset", "Displacement"}),
+    "water_bsdf": (
+        {"WaterColor", "Roughness", "IOR", "Normal", "Foam", "FoamColor", "ShadowPass"},
+        {"BSDF", "Fresnel"},
+    ),
+    "caustic_foam": (
+        {
+            "Position",
+            "Foam",
+            "FoamStrength",
+            "FoamScale",
+            "FoamBreakup",
+            "CausticScale",
+            "Sharpness",
+            "Intensity",
+            "Time",
+            "LoopTime",
+        },
+        {"FoamMask", "Caustic", "CausticColor"},
+    ),
+    "gerstner_displacement": (
+        {"Count", "Time"}
+        | {
+            f"{f}_{i}"
+            for i in range(32)
+            for f in ("amplitude", "kx", "ky", "omega", "phase", "steepness")
+        },
+        {"Offset", "Displacement"},
+    ),
 }
 
 
@@ -114,8 +135,10 @@ def _plane(scene, size, n, material):
 
 
 def _waves():
-    return {"seed_report": WaveSet.seed_report(),
-            "jonswap_32": WaveSet.from_spectrum(OceanParams(wind_speed=8.0), count=32)}
+    return {
+        "seed_report": WaveSet.seed_report(),
+        "jonswap_32": WaveSet.from_spectrum(OceanParams(wind_speed=8.0), count=32),
+    }
 
 
 def _float32_bound(waves, extent, scale):
@@ -125,8 +148,7 @@ def _float32_bound(waves, extent, scale):
     k = np.hypot(*waves.wavevector.T)
     phase_err = 8 * F32 * (k * extent + 2 * np.pi) + 8 * F32
     per_wave = np.maximum(waves.amplitude, waves.steepness * waves.amplitude)
-    return float(np.sum(per_wave * phase_err) + 8 * F32 * np.sum(waves.amplitude)
-                 + 4 * F32 / scale)
+    return float(np.sum(per_wave * phase_err) + 8 * F32 * np.sum(waves.amplitude) + 4 * F32 / scale)
 
 
 def test_each_shader_compiles_into_a_script_node_with_its_sockets(scene):
@@ -190,10 +212,8 @@ def test_material_switches_to_osl_and_back_without_duplicates(scene):
     assert bsdf.inputs["Normal"].is_linked and bsdf.inputs["Foam"].is_linked
     assert nodes[osl.NODE_NAMES["caustic_foam"]].inputs["Foam"].is_linked
     # The volume (body colour) and the EEVEE output stay the group's.
-    assert nodes["Output Cycles"].inputs["Volume"].links[0].from_node.name == \
-        material.GROUP_NAME
-    assert nodes["Output EEVEE"].inputs["Surface"].links[0].from_node.name == \
-        material.GROUP_NAME
+    assert nodes["Output Cycles"].inputs["Volume"].links[0].from_node.name == material.GROUP_NAME
+    assert nodes["Output EEVEE"].inputs["Surface"].links[0].from_node.name == material.GROUP_NAME
 
     osl.apply_displacement(mat, WaveSet.seed_report(), 3.0)
     assert mat.displacement_method == "DISPLACEMENT"
@@ -202,8 +222,12 @@ def test_material_switches_to_osl_and_back_without_duplicates(scene):
     assert mat.displacement_method == "BUMP"  # restored
     assert not nodes["Output Cycles"].inputs["Displacement"].is_linked
     assert osl.apply(mat, on, scene) is True
-    counts = (len(bpy.data.materials), len(bpy.data.node_groups), len(bpy.data.texts),
-              len(mat.node_tree.nodes))
+    counts = (
+        len(bpy.data.materials),
+        len(bpy.data.node_groups),
+        len(bpy.data.texts),
+        len(mat.node_tree.nodes),
+    )
     assert counts == (1, 1, 3, len(nodes))
     assert sum(n.bl_idname == "ShaderNodeScript" for n in nodes) == 3
 
@@ -215,8 +239,9 @@ def _osl_ocean(size=(64, 36)):
     from ocean_gerstner.blender import osl
 
     # One resolution for viewport and render: the saved mesh is then the rendered one.
-    assert bpy.ops.ocean_gerstner.add(preset="seed_report", vertex_resolution=40,
-                                      render_vertex_resolution=40) == {"FINISHED"}
+    assert bpy.ops.ocean_gerstner.add(
+        preset="seed_report", vertex_resolution=40, render_vertex_resolution=40
+    ) == {"FINISHED"}
     scene = bpy.context.scene
     cli.configure(scene, engine="CYCLES", size=size, samples=4, denoise=False)
     scene.cycles.shading_system = True
@@ -261,8 +286,9 @@ def test_osl_water_frame_renders(scene, tmp_path):
     group_inputs["Foam Color"].default_value = (0.8, 0.0, 0.0, 1.0)
     group_inputs["Foam Breakup"].default_value = 0.0
     red = _png(scene, tmp_path / "red.png")[:18]
-    assert mat.node_tree.nodes[osl.NODE_NAMES["water_bsdf"]].inputs["FoamColor"] \
-        .default_value[:] == pytest.approx((0.8, 0.0, 0.0, 1.0))
+    assert mat.node_tree.nodes[osl.NODE_NAMES["water_bsdf"]].inputs["FoamColor"].default_value[
+        :
+    ] == pytest.approx((0.8, 0.0, 0.0, 1.0))
     assert red[..., 0].mean() > 2 * red[..., 2].mean() + 0.05
 
 
@@ -283,7 +309,8 @@ def test_saved_blend_renders_osl_without_the_files_or_the_addon(scene, tmp_path)
         "assert 'oslquery' not in sys.modules and 'ocean_gerstner' not in sys.modules\n"
         "s = bpy.context.scene\n"
         f"s.render.filepath = {str(there)!r}\n"
-        "bpy.ops.render.render(write_still=True)\n")
+        "bpy.ops.render.render(write_still=True)\n"
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     np.testing.assert_array_equal(read_png(there), here)
 
@@ -345,8 +372,9 @@ def test_displacement_shader_matches_core(scene, tmp_path, wave_set):
 
     # Same seed, same sample positions: the shading point each pixel saw.
     pos_scale = 0.5 / size
-    position, _ = _emitter("Position", lambda b: (
-        b.node("ShaderNodeNewGeometry").outputs["Position"], pos_scale))
+    position, _ = _emitter(
+        "Position", lambda b: (b.node("ShaderNodeNewGeometry").outputs["Position"], pos_scale)
+    )
     obj.data.materials[0] = position
     where = (_exr(scene, tmp_path / "position.exr") - 0.5) / pos_scale
     pixel = size / res
@@ -362,8 +390,10 @@ def test_displacement_shader_matches_core(scene, tmp_path, wave_set):
     # the decoded point, which is off by the position's encoding: |∇D| ≤ Σ A·|k|.
     gradient = float(np.sum(waves.amplitude * np.hypot(*waves.wavevector.T)))
     bound = _float32_bound(waves, size, scale) + gradient * 4 * F32 / pos_scale
-    print(f"{wave_set}: max |OSL - core| = {err:.2e} m (bound {bound:.2e} m, "
-          f"max |D| = {np.abs(want).max():.2f} m)")
+    print(
+        f"{wave_set}: max |OSL - core| = {err:.2e} m (bound {bound:.2e} m, "
+        f"max |D| = {np.abs(want).max():.2f} m)"
+    )
     assert np.ptp(want[:, 2]) > 0.2  # the comparison sees real waves
     assert err < bound
 
@@ -395,8 +425,7 @@ def test_true_displacement_moves_the_mesh_as_the_core_does(scene, tmp_path):
     scale = 0.5 / size
 
     def rest(b):
-        attr = b.node("ShaderNodeAttribute", attribute_name="ocean_rest",
-                      attribute_type="GEOMETRY")
+        attr = b.node("ShaderNodeAttribute", attribute_name="ocean_rest", attribute_type="GEOMETRY")
         return attr.outputs["Vector"], scale
 
     mat, _ = _emitter("Rest", rest)
@@ -405,8 +434,9 @@ def test_true_displacement_moves_the_mesh_as_the_core_does(scene, tmp_path):
     obj = _plane(scene, size, n, mat)
     rest_px = (_exr(scene, tmp_path / "rest.exr") - 0.5) / scale
 
-    position, _ = _emitter("Position", lambda b: (
-        b.node("ShaderNodeNewGeometry").outputs["Position"], scale))
+    position, _ = _emitter(
+        "Position", lambda b: (b.node("ShaderNodeNewGeometry").outputs["Position"], scale)
+    )
     osl.apply_displacement(position, waves, T_LARGE)
     obj.data.materials[0] = position
     pos_px = (_exr(scene, tmp_path / "position.exr") - 0.5) / scale
@@ -416,16 +446,17 @@ def test_true_displacement_moves_the_mesh_as_the_core_does(scene, tmp_path):
     want[:, :2] += r
     err = np.abs(pos_px.reshape(-1, 3) - want)
     h = size / (n - 1)
-    k2 = np.sum(waves.wavevector ** 2, axis=1)
+    k2 = np.sum(waves.wavevector**2, axis=1)
     bound_z = h * h / 4 * float(np.sum(k2 * waves.amplitude))
     bound_xy = h * h / 4 * float(np.sum(k2 * waves.steepness * waves.amplitude))
     # Float32 in the shader and the EXR, plus the core evaluated at the decoded rest point.
     gradient = float(np.sum(waves.amplitude * np.hypot(*waves.wavevector.T)))
     slack = _float32_bound(waves, size, scale) + gradient * 4 * F32 / scale
-    print(f"true displacement: max error xy {err[:, :2].max():.2e} m (bound "
-          f"{bound_xy + slack:.2e}), z {err[:, 2].max():.2e} m (bound {bound_z + slack:.2e})")
+    print(
+        f"true displacement: max error xy {err[:, :2].max():.2e} m (bound "
+        f"{bound_xy + slack:.2e}), z {err[:, 2].max():.2e} m (bound {bound_z + slack:.2e})"
+    )
     assert np.ptp(want[:, 2]) > 0.5
     assert err[:, :2].max() < bound_xy + slack
     assert err[:, 2].max() < bound_z + slack
     assert node.inputs["Count"].default_value == len(waves)
-

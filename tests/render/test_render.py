@@ -63,8 +63,19 @@ def test_saved_blend_renders_the_same_frame_in_a_fresh_process(scene, tmp_path):
     blend = tmp_path / "ocean.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     scene.frame_set(30)  # leave the live scene elsewhere: the file must not depend on it
-    proc = run_python(["-m", "ocean_gerstner", "render", "--blend", str(blend), "--frames", "7",
-                       "--out", str(tmp_path / "there")])
+    proc = run_python(
+        [
+            "-m",
+            "ocean_gerstner",
+            "render",
+            "--blend",
+            str(blend),
+            "--frames",
+            "7",
+            "--out",
+            str(tmp_path / "there"),
+        ]
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "rendered 1 frames" in proc.stdout
     there = tmp_path / "there" / here.name

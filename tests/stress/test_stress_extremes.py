@@ -76,20 +76,19 @@ def test_weakest_and_strongest_wind(u10):
 
 @pytest.mark.parametrize("depth", [0.1, math.inf])
 def test_shallowest_and_deepest_water(depth):
-    p = OceanParams(spectrum="tma", wind_speed=12.0, depth=depth, tile_size=100.0,
-                    resolution=RES)
+    p = OceanParams(spectrum="tma", wind_speed=12.0, depth=depth, tile_size=100.0, resolution=RES)
     _check_fft(p, t=3.0)
     w, _ = _check_gerstner(p, t=3.0)
     if depth < 1:  # the depth factor removes almost all energy: ½ω²h/g at the peak
         assert np.sum(w.amplitude**2) / 2 < 1e-2 * spectra.spectral_moment_m0(
-            dataclasses.replace(p, spectrum="jonswap"))
+            dataclasses.replace(p, spectrum="jonswap")
+        )
 
 
 @pytest.mark.parametrize("fetch", [1.0, 1e7])
 def test_shortest_and_longest_fetch(fetch):
     u = 15.0
-    p = OceanParams(spectrum="jonswap", wind_speed=u, fetch=fetch, tile_size=50.0,
-                    resolution=RES)
+    p = OceanParams(spectrum="jonswap", wind_speed=u, fetch=fetch, tile_size=50.0, resolution=RES)
     _check_fft(p, t=1.0)
     w, _ = _check_gerstner(p, t=1.0)
     # JONSWAP written out: α = 0.076 x^-0.22, ω_p = 22 (g/U) x^(-1/3), x = gF/U² capped at full
@@ -98,8 +97,13 @@ def test_shortest_and_longest_fetch(fetch):
     alpha, wp = 0.076 * x**-0.22, 22 * G / u * x ** (-1 / 3)
     omega = np.linspace(wp / 10, wp * 60, 400001)
     sigma = np.where(omega <= wp, 0.07, 0.09)
-    s = (alpha * G**2 * omega**-5.0 * np.exp(-1.25 * (wp / omega) ** 4)
-         * 3.3 ** np.exp(-((omega - wp) ** 2) / (2 * sigma**2 * wp**2)))
+    s = (
+        alpha
+        * G**2
+        * omega**-5.0
+        * np.exp(-1.25 * (wp / omega) ** 4)
+        * 3.3 ** np.exp(-((omega - wp) ** 2) / (2 * sigma**2 * wp**2))
+    )
     hs = 4 * math.sqrt(np.sum(s) * (omega[1] - omega[0]))
     assert 4 * math.sqrt(np.sum(w.amplitude**2) / 2) == pytest.approx(hs, rel=0.01)
 
@@ -114,8 +118,10 @@ def test_smallest_and_largest_tile(tile_size):
     m = np.arange(-n // 2 + 1, n // 2)
     kx, ky = np.meshgrid(m * dk, m * dk, indexing="ij")
     var = np.sum(spectra.wavevector_spectrum(p, kx, ky)) * dk**2
-    got = [np.var(_check_fft(dataclasses.replace(p, seed=s), t=2.0)["displacement"][..., 2])
-           for s in range(16)]
+    got = [
+        np.var(_check_fft(dataclasses.replace(p, seed=s), t=2.0)["displacement"][..., 2])
+        for s in range(16)
+    ]
     assert np.mean(got) == pytest.approx(var, rel=0.3)
     _check_gerstner(p, t=2.0)
 
@@ -164,8 +170,16 @@ def test_choppiness_far_above_one_folds_without_nan():
 @pytest.mark.parametrize("spectrum", SPECTRA)
 def test_every_spectrum_and_spreading(spectrum, spreading):
     for swell in (0.0, 1.0):
-        p = OceanParams(spectrum=spectrum, spreading=spreading, swell=swell, wind_speed=11.0,
-                        depth=15.0, fetch=30e3, tile_size=120.0, resolution=RES)
+        p = OceanParams(
+            spectrum=spectrum,
+            spreading=spreading,
+            swell=swell,
+            wind_speed=11.0,
+            depth=15.0,
+            fetch=30e3,
+            tile_size=120.0,
+            resolution=RES,
+        )
         f = _check_fft(p, t=6.0)
         assert np.std(f["displacement"][..., 2]) > 0
         _check_gerstner(p, t=6.0)

@@ -62,11 +62,15 @@ def test_fft_fields_are_finite_with_unit_normals(p, t, seed):
     assert _unit_error(g["normal"]) < 1e-6
 
 
-@given(p=params_strategy, t=times, count=st.integers(1, 32), q=st.floats(0.0, 1.0),
-       spacing=st.one_of(st.just(0.0), _log_uniform(1e-3, 1e3)),
-       seed=st.integers(0, 2**31))
-def test_gerstner_fields_are_bounded_with_unit_normals_and_no_loops(p, t, count, q, spacing,
-                                                                    seed):
+@given(
+    p=params_strategy,
+    t=times,
+    count=st.integers(1, 32),
+    q=st.floats(0.0, 1.0),
+    spacing=st.one_of(st.just(0.0), _log_uniform(1e-3, 1e3)),
+    seed=st.integers(0, 2**31),
+)
+def test_gerstner_fields_are_bounded_with_unit_normals_and_no_loops(p, t, count, q, spacing, seed):
     w = WaveSet.from_spectrum(p, count, steepness=q, min_wavelength=spacing)
     span = 2 * math.pi / max(np.hypot(*w.wavevector.T).min(), 1e-6)  # a few longest wavelengths
     pts = np.random.default_rng(seed).uniform(-span, span, (256, 2))

@@ -29,8 +29,9 @@ def engine_detail(values, render=False):
     n = values["render_vertex_resolution" if render else "vertex_resolution"]
     spacing = float(values["size"]) / (n - 1)
     tolerance = float(values["tolerance"]) if values["use_tolerance"] else None
-    return _detail(ocean_params(values, render), values["model"], spacing,
-                   int(values["wave_count"]), tolerance)
+    return _detail(
+        ocean_params(values, render), values["model"], spacing, int(values["wave_count"]), tolerance
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -43,5 +44,10 @@ def _detail(params, model, spacing, wave_count, tolerance):
     if model == "FFT" and tolerance is not None:
         wanted = lod.fft_resolution(params, tolerance, spacing)
     resolution = min(wanted, mesh_n)
-    return Detail(replace(params, resolution=resolution), wave_count, shortest, spacing,
-                  limited_by_mesh=model == "FFT" and resolution < wanted)
+    return Detail(
+        replace(params, resolution=resolution),
+        wave_count,
+        shortest,
+        spacing,
+        limited_by_mesh=model == "FFT" and resolution < wanted,
+    )

@@ -24,8 +24,9 @@ class OceanEngine:
         if model == "FFT":
             self._source = FFTOcean(params)
         elif model == "GERSTNER":
-            self._source = WaveSet.from_spectrum(params, count=wave_count, steepness=steepness,
-                                                 min_wavelength=min_wavelength)
+            self._source = WaveSet.from_spectrum(
+                params, count=wave_count, steepness=steepness, min_wavelength=min_wavelength
+            )
         elif model == "SEED_REPORT":
             self._source = WaveSet.seed_report()
         else:
@@ -44,11 +45,14 @@ class OceanEngine:
     def foam_history(self, sampler, threshold, decay_time):
         """Persistent foam for the sampler's points; FFT foam lives on the tile grid."""
         if self.model == "FFT":
+
             def jacobian_at(s):
                 return self._source.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
         else:
+
             def jacobian_at(s):
                 return sampler.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
+
         return foam.FoamHistory(jacobian_at, threshold=threshold, decay_time=decay_time)
 
     def evaluate(self, sampler, t, foam_history=None, jacobian=False):

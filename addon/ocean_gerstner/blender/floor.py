@@ -42,8 +42,15 @@ def _floor_material(name, image):
     b.link(coords.outputs["Object"], offset.inputs[0])
     scale = b.node("ShaderNodeVectorMath", -700, 0, operation="SCALE", name="Scale")
     b.link(offset.outputs["Vector"], scale.inputs[0])
-    tex = b.node("ShaderNodeTexImage", -500, 0, image=image, extension="REPEAT",
-                 interpolation="Cubic", name="Caustics")
+    tex = b.node(
+        "ShaderNodeTexImage",
+        -500,
+        0,
+        image=image,
+        extension="REPEAT",
+        interpolation="Cubic",
+        name="Caustics",
+    )
     b.link(scale.outputs["Vector"], tex.inputs["Vector"])
     albedo = b.node("ShaderNodeMix", -250, 0, data_type="RGBA", blend_type="MULTIPLY")
     socket_by_id(albedo.inputs, "Factor_Float").default_value = 1.0
@@ -96,8 +103,11 @@ def ensure_floor(ocean_obj, collection):
     mesh = floor.data
     if len(mesh.vertices) != 4 or abs(mesh.vertices[1].co.x - half) > 1e-6 * max(half, 1.0):
         mesh.clear_geometry()
-        mesh.from_pydata([(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)],
-                         [], [(0, 1, 2, 3)])
+        mesh.from_pydata(
+            [(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)],
+            [],
+            [(0, 1, 2, 3)],
+        )
     if not s.caustics_enabled:
         _show(floor, _flat_image(ocean_obj))
     floor.location = (0.0, 0.0, -s.floor_depth)
@@ -147,6 +157,7 @@ def update_caustics(ocean_obj, sun, result, grid_n):
     if local_sun[2] <= 1e-3:  # the sun is down: no direct light reaches the floor
         image = np.zeros((res, res))
     else:
-        image = caustics.caustic_image(disp, normal, period, s.floor_depth, local_sun,
-                                       resolution=res, jacobian=jac)
+        image = caustics.caustic_image(
+            disp, normal, period, s.floor_depth, local_sun, resolution=res, jacobian=jac
+        )
     _show(floor, write_image(caustic_image_name(ocean_obj), image), offset, period)

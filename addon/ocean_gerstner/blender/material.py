@@ -20,30 +20,90 @@ _TAG = "ocean_gerstner_version"
 
 # name, socket type, default, min, max, tooltip
 _INPUTS = (
-    ("Water Color", "NodeSocketColor", (0.015, 0.11, 0.13, 1.0), None, None,
-     "Colour of the light scattered back by deep water"),
-    ("Absorption Color", "NodeSocketColor", (0.25, 0.70, 0.80, 1.0), None, None,
-     "Tint left after light travels one absorption distance through the water"),
-    ("Roughness", "NodeSocketFloat", 0.02, 0.0, 1.0,
-     "GGX roughness of reflection and refraction (0 = mirror-flat facets)"),
+    (
+        "Water Color",
+        "NodeSocketColor",
+        (0.015, 0.11, 0.13, 1.0),
+        None,
+        None,
+        "Colour of the light scattered back by deep water",
+    ),
+    (
+        "Absorption Color",
+        "NodeSocketColor",
+        (0.25, 0.70, 0.80, 1.0),
+        None,
+        None,
+        "Tint left after light travels one absorption distance through the water",
+    ),
+    (
+        "Roughness",
+        "NodeSocketFloat",
+        0.02,
+        0.0,
+        1.0,
+        "GGX roughness of reflection and refraction (0 = mirror-flat facets)",
+    ),
     ("IOR", "NodeSocketFloat", 1.333, 1.0, 2.0, "Index of refraction (water: 1.333)"),
-    ("Schlick", "NodeSocketFloat", 0.0, 0.0, 1.0,
-     "0 = Blender's Fresnel node, 1 = Schlick's approximation F0 + (1 - F0)(1 - cos)^5"),
-    ("Absorption Distance", "NodeSocketFloat", 8.0, 0.01, 10000.0,
-     "Distance in metres over which transmitted light falls to 1/e"),
-    ("Scattering", "NodeSocketFloat", 1.0, 0.0, 10.0,
-     "Scale of the water colour used as the scattering coefficient (Cycles volume)"),
-    ("Depth", "NodeSocketFloat", 200.0, 0.0, 100000.0,
-     "Water depth in metres seen through the surface (EEVEE body colour)"),
-    ("Normal", "NodeSocketVector", (0.0, 0.0, 0.0), None, None,
-     "World-space normal from the engine; zero falls back to the mesh normal"),
+    (
+        "Schlick",
+        "NodeSocketFloat",
+        0.0,
+        0.0,
+        1.0,
+        "0 = Blender's Fresnel node, 1 = Schlick's approximation F0 + (1 - F0)(1 - cos)^5",
+    ),
+    (
+        "Absorption Distance",
+        "NodeSocketFloat",
+        8.0,
+        0.01,
+        10000.0,
+        "Distance in metres over which transmitted light falls to 1/e",
+    ),
+    (
+        "Scattering",
+        "NodeSocketFloat",
+        1.0,
+        0.0,
+        10.0,
+        "Scale of the water colour used as the scattering coefficient (Cycles volume)",
+    ),
+    (
+        "Depth",
+        "NodeSocketFloat",
+        200.0,
+        0.0,
+        100000.0,
+        "Water depth in metres seen through the surface (EEVEE body colour)",
+    ),
+    (
+        "Normal",
+        "NodeSocketVector",
+        (0.0, 0.0, 0.0),
+        None,
+        None,
+        "World-space normal from the engine; zero falls back to the mesh normal",
+    ),
     ("Foam", "NodeSocketFloat", 0.0, 0.0, 1.0, "Foam amount from the engine (0..1)"),
     ("Foam Strength", "NodeSocketFloat", 1.0, 0.0, 1.0, "Multiplier of the engine's foam"),
     ("Foam Color", "NodeSocketColor", (0.85, 0.88, 0.88, 1.0), None, None, "Colour of foam"),
-    ("Foam Scale", "NodeSocketFloat", 1.5, 0.01, 100.0,
-     "Frequency of the breaking-up noise, per metre"),
-    ("Foam Breakup", "NodeSocketFloat", 0.6, 0.0, 1.0,
-     "How strongly the noise tears the foam into patches"),
+    (
+        "Foam Scale",
+        "NodeSocketFloat",
+        1.5,
+        0.01,
+        100.0,
+        "Frequency of the breaking-up noise, per metre",
+    ),
+    (
+        "Foam Breakup",
+        "NodeSocketFloat",
+        0.6,
+        0.0,
+        1.0,
+        "How strongly the noise tears the foam into patches",
+    ),
 )
 _OUTPUTS = (
     ("Surface", "NodeSocketShader", "Surface shader for Cycles (pairs with Volume)"),
@@ -127,14 +187,28 @@ def _build_group(group):
     dot = b.node("ShaderNodeVectorMath", -600, 250, operation="DOT_PRODUCT")
     b.link(normal, dot.inputs[0])
     b.link(geo["Incoming"], dot.inputs[1])
-    cos = b.math("MINIMUM", b.math("ABSOLUTE", dot.outputs["Value"], x=-450, y=250), 1.0,
-                 -300, 250)
-    f0 = b.math("POWER", b.math("DIVIDE", b.math("SUBTRACT", gi["IOR"], 1.0, -600, 50),
-                                b.math("ADD", gi["IOR"], 1.0, -600, -100), -450, 0), 2.0,
-                -300, 0)
+    cos = b.math("MINIMUM", b.math("ABSOLUTE", dot.outputs["Value"], x=-450, y=250), 1.0, -300, 250)
+    f0 = b.math(
+        "POWER",
+        b.math(
+            "DIVIDE",
+            b.math("SUBTRACT", gi["IOR"], 1.0, -600, 50),
+            b.math("ADD", gi["IOR"], 1.0, -600, -100),
+            -450,
+            0,
+        ),
+        2.0,
+        -300,
+        0,
+    )
     pow5 = b.math("POWER", b.math("SUBTRACT", 1.0, cos, -150, 250), 5.0, 0, 250)
-    schlick = b.math("ADD", f0, b.math("MULTIPLY", b.math("SUBTRACT", 1.0, f0, -150, 0), pow5,
-                                       150, 100), 300, 150)
+    schlick = b.math(
+        "ADD",
+        f0,
+        b.math("MULTIPLY", b.math("SUBTRACT", 1.0, f0, -150, 0), pow5, 150, 100),
+        300,
+        150,
+    )
     choose = b.node("ShaderNodeMix", 450, 400, data_type="FLOAT", clamp_factor=True)
     b.link(gi["Schlick"], socket_by_id(choose.inputs, "Factor_Float"))
     b.link(fresnel_node.outputs["Factor"], socket_by_id(choose.inputs, "A_Float"))
@@ -163,8 +237,13 @@ def _build_group(group):
     b.link(amount, ramp.inputs["Value"])
     b.link(threshold, ramp.inputs["From Min"])
     b.link(b.math("ADD", threshold, 0.3, -950, -900), ramp.inputs["From Max"])
-    foam_mask = b.math("MULTIPLY", ramp.outputs["Result"], b.math("GREATER_THAN", amount, 1e-4,
-                                                                    -750, -1000), -550, -850)
+    foam_mask = b.math(
+        "MULTIPLY",
+        ramp.outputs["Result"],
+        b.math("GREATER_THAN", amount, 1e-4, -750, -1000),
+        -550,
+        -850,
+    )
     b.link(foam_mask, go["Foam Mask"])
     foam = b.node("ShaderNodeBsdfDiffuse", -300, -1000)
     b.link(gi["Foam Color"], foam.inputs["Color"])
@@ -210,8 +289,9 @@ def _build_group(group):
     # Cycles volume (one Principled Volume: Absorption + Scatter added together overflow
     # Cycles' closure stack on an open plane): density 1/distance, sigma_s = density * colour,
     # sigma_a = density * (1 - colour) * (1 - absorption colour).
-    scatter_color = b.node("ShaderNodeMix", 0, 700, data_type="RGBA", blend_type="MULTIPLY",
-                           clamp_result=True)
+    scatter_color = b.node(
+        "ShaderNodeMix", 0, 700, data_type="RGBA", blend_type="MULTIPLY", clamp_result=True
+    )
     socket_by_id(scatter_color.inputs, "Factor_Float").default_value = 1.0
     b.link(gi["Water Color"], socket_by_id(scatter_color.inputs, "A_Color"))
     b.link(gi["Scattering"], socket_by_id(scatter_color.inputs, "B_Color"))
@@ -240,11 +320,22 @@ def _build_material(mat, group):
     b = NodeBuilder(tree)
     # Pick the mesh normal where the attribute is missing (zero) *before* the transform:
     # Cycles' Vector Transform turns a zero normal into NaN, which no later mix can hide.
-    normal = b.node("ShaderNodeAttribute", -1300, 100, attribute_name=NORMAL_ATTRIBUTE,
-                    attribute_type="GEOMETRY")
+    normal = b.node(
+        "ShaderNodeAttribute",
+        -1300,
+        100,
+        attribute_name=NORMAL_ATTRIBUTE,
+        attribute_type="GEOMETRY",
+    )
     geo = b.node("ShaderNodeNewGeometry", -1300, 400)
-    to_object = b.node("ShaderNodeVectorTransform", -1100, 400, vector_type="NORMAL",
-                       convert_from="WORLD", convert_to="OBJECT")
+    to_object = b.node(
+        "ShaderNodeVectorTransform",
+        -1100,
+        400,
+        vector_type="NORMAL",
+        convert_from="WORLD",
+        convert_to="OBJECT",
+    )
     b.link(geo.outputs["Normal"], to_object.inputs[0])
     length = b.node("ShaderNodeVectorMath", -1100, 100, operation="LENGTH")
     b.link(normal.outputs["Vector"], length.inputs[0])
@@ -253,11 +344,18 @@ def _build_material(mat, group):
     b.link(has_normal, socket_by_id(pick.inputs, "Factor_Float"))
     b.link(to_object.outputs[0], socket_by_id(pick.inputs, "A_Vector"))
     b.link(normal.outputs["Vector"], socket_by_id(pick.inputs, "B_Vector"))
-    to_world = b.node("ShaderNodeVectorTransform", -650, 100, vector_type="NORMAL",
-                      convert_from="OBJECT", convert_to="WORLD")
+    to_world = b.node(
+        "ShaderNodeVectorTransform",
+        -650,
+        100,
+        vector_type="NORMAL",
+        convert_from="OBJECT",
+        convert_to="WORLD",
+    )
     b.link(socket_by_id(pick.outputs, "Result_Vector"), to_world.inputs[0])
-    foam = b.node("ShaderNodeAttribute", -900, -150, attribute_name=FOAM_ATTRIBUTE,
-                  attribute_type="GEOMETRY")
+    foam = b.node(
+        "ShaderNodeAttribute", -900, -150, attribute_name=FOAM_ATTRIBUTE, attribute_type="GEOMETRY"
+    )
     node = b.node("ShaderNodeGroup", -400, 0, node_tree=group, name=GROUP_NAME)
     b.link(to_world.outputs[0], node.inputs["Normal"])
     b.link(foam.outputs["Factor"], node.inputs["Foam"])
@@ -281,8 +379,9 @@ def _apply_settings(mat, settings):
     inputs["Water Color"].default_value = (*color, 1.0)
     inputs["Roughness"].default_value = get("roughness", defaults["Roughness"])
     inputs["Schlick"].default_value = 1.0 if get("fresnel_mode", "BLENDER") == "SCHLICK" else 0.0
-    inputs["Absorption Distance"].default_value = get("absorption_distance",
-                                                      defaults["Absorption Distance"])
+    inputs["Absorption Distance"].default_value = get(
+        "absorption_distance", defaults["Absorption Distance"]
+    )
     depth = get("floor_depth", defaults["Depth"]) if get("add_floor", False) else defaults["Depth"]
     inputs["Depth"].default_value = depth
     inputs["Foam Strength"].default_value = 1.0 if get("foam_enabled", True) else 0.0

@@ -7,9 +7,22 @@ from . import floor, material, presets_io, scene_setup, updater
 from .properties import OceanSettings, active_ocean, ocean_params
 
 # Operator arguments that override the preset's value of the same setting when given.
-_OVERRIDES = ("model", "size", "vertex_resolution", "render_vertex_resolution", "resolution",
-              "render_resolution", "wave_count", "wind_speed", "wind_direction", "seed",
-              "tile_size", "choppiness", "foam_enabled", "add_floor")
+_OVERRIDES = (
+    "model",
+    "size",
+    "vertex_resolution",
+    "render_vertex_resolution",
+    "resolution",
+    "render_resolution",
+    "wave_count",
+    "wind_speed",
+    "wind_direction",
+    "seed",
+    "tile_size",
+    "choppiness",
+    "foam_enabled",
+    "add_floor",
+)
 
 
 def _preset_search(self, context, edit_text):
@@ -30,9 +43,13 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
     bl_label = "Ocean"
     bl_options = {"REGISTER", "UNDO"}
 
-    preset: StringProperty(name="Preset", default="moderate_sea", search=_preset_search,
-                           description="Preset to start from (the arguments below override it)",
-                           options={"SKIP_SAVE"})
+    preset: StringProperty(
+        name="Preset",
+        default="moderate_sea",
+        search=_preset_search,
+        description="Preset to start from (the arguments below override it)",
+        options={"SKIP_SAVE"},
+    )
     model: _setting("model")
     size: _setting("size")
     vertex_resolution: _setting("vertex_resolution")
@@ -47,14 +64,27 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
     choppiness: _setting("choppiness")
     foam_enabled: _setting("foam_enabled")
     add_floor: _setting("add_floor")
-    add_camera: BoolProperty(name="Camera", default=True, options={"SKIP_SAVE"},
-                             description="Add a camera looking across the sea")
-    add_sun: BoolProperty(name="Sun", default=True, options={"SKIP_SAVE"},
-                          description="Add a sun lamp")
-    add_horizon: BoolProperty(name="Far Sea", default=True, options={"SKIP_SAVE"},
-                              description="Add flat sea around the plane, out to the horizon")
-    add_sky: BoolProperty(name="Sky", default=True, options={"SKIP_SAVE"},
-                          description="Give the scene a physical sky world")
+    add_camera: BoolProperty(
+        name="Camera",
+        default=True,
+        options={"SKIP_SAVE"},
+        description="Add a camera looking across the sea",
+    )
+    add_sun: BoolProperty(
+        name="Sun", default=True, options={"SKIP_SAVE"}, description="Add a sun lamp"
+    )
+    add_horizon: BoolProperty(
+        name="Far Sea",
+        default=True,
+        options={"SKIP_SAVE"},
+        description="Add flat sea around the plane, out to the horizon",
+    )
+    add_sky: BoolProperty(
+        name="Sky",
+        default=True,
+        options={"SKIP_SAVE"},
+        description="Give the scene a physical sky world",
+    )
 
     def _values(self):
         """The new ocean's settings: the preset, then the arguments given; all validated."""
@@ -109,8 +139,9 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
         data.materials.append(mat)
         collection.objects.link(obj)
         if self.add_camera:
-            cam = scene_setup.add_camera(scene, collection, values["size"],
-                                         height=max(2.0, 0.03 * values["size"]))
+            cam = scene_setup.add_camera(
+                scene, collection, values["size"], height=max(2.0, 0.03 * values["size"])
+            )
             created += [cam.data, cam]
         if self.add_sun:
             sun = scene_setup.add_sun(collection)
@@ -123,8 +154,12 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
         scene.render.use_lock_interface = True  # renders read the mesh the handler writes
         sea_floor = floor.ensure_floor(obj, collection)
         if sea_floor is not None:
-            created += [sea_floor.data.materials[0], sea_floor.data, sea_floor,
-                        bpy.data.images[floor.caustic_image_name(obj)]]
+            created += [
+                sea_floor.data.materials[0],
+                sea_floor.data,
+                sea_floor,
+                bpy.data.images[floor.caustic_image_name(obj)],
+            ]
         updater.update_object(obj, scene, force=True, raise_errors=True)
         for other in context.view_layer.objects.selected:
             other.select_set(False)
@@ -135,10 +170,14 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
 
 def _remove(block):
     collection = {
-        bpy.types.Object: bpy.data.objects, bpy.types.Mesh: bpy.data.meshes,
-        bpy.types.Camera: bpy.data.cameras, bpy.types.Light: bpy.data.lights,
-        bpy.types.World: bpy.data.worlds, bpy.types.Material: bpy.data.materials,
-        bpy.types.Image: bpy.data.images, bpy.types.NodeTree: bpy.data.node_groups,
+        bpy.types.Object: bpy.data.objects,
+        bpy.types.Mesh: bpy.data.meshes,
+        bpy.types.Camera: bpy.data.cameras,
+        bpy.types.Light: bpy.data.lights,
+        bpy.types.World: bpy.data.worlds,
+        bpy.types.Material: bpy.data.materials,
+        bpy.types.Image: bpy.data.images,
+        bpy.types.NodeTree: bpy.data.node_groups,
     }
     for kind, blocks in collection.items():
         if isinstance(block, kind):
@@ -180,8 +219,9 @@ class OCEAN_GERSTNER_OT_save_preset(bpy.types.Operator):
     bl_idname = "ocean_gerstner.save_preset"
     bl_label = "Save Ocean Preset"
 
-    preset: StringProperty(name="Name",
-                           description="File name of the preset (letters, digits, _ -)")
+    preset: StringProperty(
+        name="Name", description="File name of the preset (letters, digits, _ -)"
+    )
     description: StringProperty(name="Description")
 
     @classmethod

@@ -25,8 +25,11 @@ from .material import GROUP_NAME, NodeBuilder
 SHADERS = ("gerstner_displacement", "water_bsdf", "caustic_foam")
 MAX_WAVES = 32  # OCEAN_MAX_WAVES in gerstner_displacement.osl
 TEXT_PREFIX = "ocean_gerstner "
-NODE_NAMES = {"water_bsdf": "OSL Water BSDF", "caustic_foam": "OSL Caustic Foam",
-              "gerstner_displacement": "OSL Gerstner Displacement"}
+NODE_NAMES = {
+    "water_bsdf": "OSL Water BSDF",
+    "caustic_foam": "OSL Caustic Foam",
+    "gerstner_displacement": "OSL Gerstner Displacement",
+}
 _WAVE_FIELDS = ("amplitude", "kx", "ky", "omega", "phase", "steepness")
 _SOURCE_TAG = "ocean_gerstner_osl_md5"  # md5 of the source the node's bytecode came from
 _DISPLACEMENT_TAG = "ocean_gerstner_osl_displacement"  # the method before we changed it
@@ -50,6 +53,7 @@ def ensure_oslquery():
     Python's site-packages, a folder that is not on sys.path when bpy is a module."""
     try:
         import oslquery  # noqa: F401
+
         return
     except ImportError:
         pass
@@ -62,8 +66,7 @@ def ensure_oslquery():
 
 def available(scene):
     """Cycles renders this scene with OSL (Shading System "OSL")."""
-    return scene.render.engine == "CYCLES" and bool(getattr(scene.cycles, "shading_system",
-                                                            False))
+    return scene.render.engine == "CYCLES" and bool(getattr(scene.cycles, "shading_system", False))
 
 
 def ensure_text(name):
@@ -75,7 +78,8 @@ def ensure_text(name):
     if text is None:
         if path is None:
             raise FileNotFoundError(
-                f"{name}.osl not found in {', '.join(str(d) for d in shader_dirs())}")
+                f"{name}.osl not found in {', '.join(str(d) for d in shader_dirs())}"
+            )
         text = bpy.data.texts.new(text_name)
     if path is not None:
         source = path.read_text(encoding="utf-8")
@@ -91,11 +95,13 @@ def compile_node(node):
     from cycles import osl as cycles_osl
 
     messages = []
-    ok = cycles_osl.update_script_node(node, lambda kind, msg: messages.append(
-        f"{'/'.join(sorted(kind))}: {msg}"))
+    ok = cycles_osl.update_script_node(
+        node, lambda kind, msg: messages.append(f"{'/'.join(sorted(kind))}: {msg}")
+    )
     if not ok or not node.bytecode:
-        raise RuntimeError(f"OSL compilation of {node.script.name!r} failed: "
-                           + "; ".join(messages))
+        raise RuntimeError(
+            f"OSL compilation of {node.script.name!r} failed: " + "; ".join(messages)
+        )
     return messages
 
 
@@ -106,11 +112,16 @@ def ensure_script_node(tree, name, x=0, y=0):
     text = ensure_text(name)
     node = tree.nodes.get(NODE_NAMES[name])
     if node is None or node.bl_idname != "ShaderNodeScript":
-        node = NodeBuilder(tree).node("ShaderNodeScript", x, y, name=NODE_NAMES[name],
-                                      label=NODE_NAMES[name])
+        node = NodeBuilder(tree).node(
+            "ShaderNodeScript", x, y, name=NODE_NAMES[name], label=NODE_NAMES[name]
+        )
     digest = hashlib.md5(text.as_string().encode(), usedforsecurity=False).hexdigest()
-    if node.mode != "INTERNAL" or node.script != text or node.get(_SOURCE_TAG) != digest \
-            or not node.bytecode:
+    if (
+        node.mode != "INTERNAL"
+        or node.script != text
+        or node.get(_SOURCE_TAG) != digest
+        or not node.bytecode
+    ):
         # Setting these runs Cycles' RNA update, which compiles only if the context scene
         # renders with Cycles; compile explicitly so the result never depends on that.
         node.mode = "INTERNAL"
@@ -125,8 +136,13 @@ def strongest(waves, count=MAX_WAVES):
     if len(waves) <= count:
         return waves
     keep = np.sort(np.argsort(waves.amplitude)[::-1][:count])
-    return WaveSet(waves.amplitude[keep], waves.wavevector[keep], waves.omega[keep],
-                   waves.phase[keep], waves.steepness[keep])
+    return WaveSet(
+        waves.amplitude[keep],
+        waves.wavevector[keep],
+        waves.omega[keep],
+        waves.phase[keep],
+        waves.steepness[keep],
+    )
 
 
 def set_waves(node, waves, t):
@@ -136,12 +152,17 @@ def set_waves(node, waves, t):
     and Time gets 0: the float32 shader never sees a large ω·t. Cheap (socket values only),
     so it may run in frame handlers."""
     if len(waves) > MAX_WAVES:
-        raise ValueError(f"{len(waves)} waves: the OSL shader takes at most {MAX_WAVES} "
-                         "(see strongest())")
-    columns = {"amplitude": waves.amplitude, "kx": waves.wavevector[:, 0],
-               "ky": waves.wavevector[:, 1], "omega": waves.omega,
-               "phase": phase.wrapped(waves.phase - waves.omega * float(t)),
-               "steepness": waves.steepness}
+        raise ValueError(
+            f"{len(waves)} waves: the OSL shader takes at most {MAX_WAVES} (see strongest())"
+        )
+    columns = {
+        "amplitude": waves.amplitude,
+        "kx": waves.wavevector[:, 0],
+        "ky": waves.wavevector[:, 1],
+        "omega": waves.omega,
+        "phase": phase.wrapped(waves.phase - waves.omega * float(t)),
+        "steepness": waves.steepness,
+    }
     inputs = node.inputs
     inputs["Count"].default_value = len(waves)
     inputs["Time"].default_value = 0.0
@@ -172,8 +193,10 @@ def apply(material, settings=None, scene=None):
     group_node = tree.nodes.get(GROUP_NAME)
     output = tree.get_output_node("CYCLES")
     if group_node is None or output is None:
-        raise ValueError(f"{material.name!r} is not an {GROUP_NAME!r} material "
-                         "(material.ensure_water_material builds one)")
+        raise ValueError(
+            f"{material.name!r} is not an {GROUP_NAME!r} material "
+            "(material.ensure_water_material builds one)"
+        )
     use = bool(getattr(settings, "use_osl", False)) and scene is not None and available(scene)
     if not use:
         _link(tree, group_node.outputs["Surface"], output.inputs["Surface"])

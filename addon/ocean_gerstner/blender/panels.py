@@ -13,8 +13,9 @@ class OCEAN_GERSTNER_MT_presets(bpy.types.Menu):
     def draw(self, context):
         layout = self.layout
         for name in sorted(presets_io.available()):
-            layout.operator("ocean_gerstner.apply_preset", text=name.replace("_", " ").title()
-                            ).preset = name
+            layout.operator(
+                "ocean_gerstner.apply_preset", text=name.replace("_", " ").title()
+            ).preset = name
         layout.separator()
         layout.operator("ocean_gerstner.save_preset", icon="ADD")
 
@@ -35,8 +36,7 @@ class _Main:
             box = layout.box()
             box.alert = True
             box.label(text=s.last_error, icon="ERROR")
-        layout.menu(OCEAN_GERSTNER_MT_presets.bl_idname, text=s.preset or "Presets",
-                    icon="PRESET")
+        layout.menu(OCEAN_GERSTNER_MT_presets.bl_idname, text=s.preset or "Presets", icon="PRESET")
         layout.prop(s, "model")
         col = layout.column()
         col.enabled = s.model != "SEED_REPORT"  # the report's waves are fixed constants
@@ -137,8 +137,14 @@ class _Shading:
         s = active_ocean(context).ocean_gerstner
         layout = self.layout
         layout.use_property_split = True
-        for name in ("water_color", "roughness", "fresnel_mode", "absorption_distance",
-                     "use_osl", "add_floor"):
+        for name in (
+            "water_color",
+            "roughness",
+            "fresnel_mode",
+            "absorption_distance",
+            "use_osl",
+            "add_floor",
+        ):
             layout.prop(s, name)
         col = layout.column()
         col.enabled = s.add_floor

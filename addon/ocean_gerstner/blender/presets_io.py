@@ -66,8 +66,9 @@ def check_value(name, value, where):
         allowed = [item.identifier for item in prop.enum_items]
         text = str(value) if isinstance(value, int | str) and not isinstance(value, bool) else None
         if text not in allowed:
-            raise PresetError(f"{where}: field {name!r} = {value!r} is not one of "
-                              f"{', '.join(allowed)}")
+            raise PresetError(
+                f"{where}: field {name!r} = {value!r} is not one of {', '.join(allowed)}"
+            )
         return text
     if kind == "BOOLEAN":
         if not isinstance(value, bool):
@@ -83,8 +84,10 @@ def check_value(name, value, where):
             numeric = False
         if not numeric or not prop.hard_min <= item <= prop.hard_max:
             what = "an integer" if kind == "INT" else "a number"
-            raise PresetError(f"{where}: field {name!r} = {value!r} must be {what} in "
-                              f"[{prop.hard_min:g}, {prop.hard_max:g}]")
+            raise PresetError(
+                f"{where}: field {name!r} = {value!r} must be {what} in "
+                f"[{prop.hard_min:g}, {prop.hard_max:g}]"
+            )
     return value
 
 
@@ -98,7 +101,7 @@ def load(path, base_values=None):
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise PresetError(f"{where}: cannot be read as JSON: {exc}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("settings"), dict):
-        raise PresetError(f"{where}: must be an object with a \"settings\" object")
+        raise PresetError(f'{where}: must be an object with a "settings" object')
     extra = sorted(set(data) - FORMAT_KEYS)
     if extra:
         raise PresetError(f"{where}: unknown key(s) {', '.join(extra)}")

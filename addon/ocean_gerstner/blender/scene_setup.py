@@ -13,8 +13,13 @@ HORIZON_SCALE = 60.0  # the far sea reaches this many plane sizes: past any came
 
 def sun_direction(elevation=SUN_ELEVATION, azimuth=SUN_AZIMUTH):
     """Unit vector from the scene towards the sun."""
-    return Vector((math.cos(elevation) * math.cos(azimuth),
-                   math.cos(elevation) * math.sin(azimuth), math.sin(elevation)))
+    return Vector(
+        (
+            math.cos(elevation) * math.cos(azimuth),
+            math.cos(elevation) * math.sin(azimuth),
+            math.sin(elevation),
+        )
+    )
 
 
 def add_camera(scene, collection, size, height):
@@ -72,7 +77,6 @@ def add_sky(scene, strength=0.15):
     world.cycles.sample_map_resolution = 256
     scene.world = world
     return world
-
 
 
 def add_horizon(ocean_obj, collection, material):

@@ -68,13 +68,15 @@ def _update(obj, scene, force):
     values = settings_values(settings)
     n = values["render_vertex_resolution" if render else "vertex_resolution"]
     size = values["size"]
-    engine_key, engine = _engines.get(values["model"], engine_detail(values, render),
-                                      values["steepness"])
+    engine_key, engine = _engines.get(
+        values["model"], engine_detail(values, render), values["steepness"]
+    )
     t = scene_time(scene, settings)
     data = obj.data
     uid = data.session_uid
-    foam_cfg = (values["foam_threshold"], values["foam_decay_time"]) if values["foam_enabled"] \
-        else None
+    foam_cfg = (
+        (values["foam_threshold"], values["foam_decay_time"]) if values["foam_enabled"] else None
+    )
     caustics = floor.caustics_wanted(obj, render)
     # What the images depend on beyond (engine, t): the floor's depth and the sun's direction.
     sun = floor.scene_sun(scene) if caustics else None
@@ -92,8 +94,13 @@ def _update(obj, scene, force):
         history = None if foam_cfg is None else engine.foam_history(sampler, *foam_cfg)
         rest_xyz = np.zeros((len(rest), 3), dtype=np.float32)
         rest_xyz[:, :2] = rest
-        cached = {"key": (size, n, engine_key, foam_cfg), "sampler": sampler,
-                  "rest": rest_xyz, "foam": history, "no_foam": np.zeros(len(rest), np.float32)}
+        cached = {
+            "key": (size, n, engine_key, foam_cfg),
+            "sampler": sampler,
+            "rest": rest_xyz,
+            "foam": history,
+            "no_foam": np.zeros(len(rest), np.float32),
+        }
         _samplers[uid] = cached
 
     result = engine.evaluate(cached["sampler"], t, cached["foam"], jacobian=caustics)

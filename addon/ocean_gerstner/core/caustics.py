@@ -41,9 +41,18 @@ def _check(name, value, ok, allowed):
         raise ValueError(f"{name} = {value!r} is outside the allowed range {allowed}")
 
 
-def caustic_image(displacement, normal, tile_size, depth, sun_direction=(0.0, 0.0, 1.0),
-                  resolution=None, jacobian=None, ior=WATER_IOR, sample_blur=0.75,
-                  sun_radius=SUN_ANGULAR_RADIUS):
+def caustic_image(
+    displacement,
+    normal,
+    tile_size,
+    depth,
+    sun_direction=(0.0, 0.0, 1.0),
+    resolution=None,
+    jacobian=None,
+    ior=WATER_IOR,
+    sample_blur=0.75,
+    sun_radius=SUN_ANGULAR_RADIUS,
+):
     """Caustic intensity (R, R) float64 on the floor `depth` metres below the mean surface.
 
     `displacement` (N, N, 3) and unit `normal` (N, N, 3) are the tile's fields with grid point
@@ -55,24 +64,44 @@ def caustic_image(displacement, normal, tile_size, depth, sun_direction=(0.0, 0.
     """
     d = np.asarray(displacement, dtype=np.float64)
     nrm = np.asarray(normal, dtype=np.float64)
-    _check("displacement.shape", d.shape, d.ndim == 3 and d.shape[0] == d.shape[1]
-           and d.shape[2] == 3 and d.shape[0] >= 2, "(N, N, 3) with N >= 2")
+    _check(
+        "displacement.shape",
+        d.shape,
+        d.ndim == 3 and d.shape[0] == d.shape[1] and d.shape[2] == 3 and d.shape[0] >= 2,
+        "(N, N, 3) with N >= 2",
+    )
     n = d.shape[0]
     _check("normal.shape", nrm.shape, nrm.shape == d.shape, f"{d.shape} (as displacement)")
     _check("tile_size", tile_size, math.isfinite(tile_size) and tile_size > 0, "(0, inf) m")
     _check("depth", depth, math.isfinite(depth) and depth > 0, "(0, inf) m")
     _check("ior", ior, math.isfinite(ior) and 1.0 <= ior <= 3.0, "[1, 3]")
-    _check("sample_blur", sample_blur, math.isfinite(sample_blur) and sample_blur >= 0,
-           "[0, inf) sample spacings")
-    _check("sun_radius", sun_radius, math.isfinite(sun_radius) and 0 <= sun_radius < 0.5,
-           "[0, 0.5) rad")
+    _check(
+        "sample_blur",
+        sample_blur,
+        math.isfinite(sample_blur) and sample_blur >= 0,
+        "[0, inf) sample spacings",
+    )
+    _check(
+        "sun_radius",
+        sun_radius,
+        math.isfinite(sun_radius) and 0 <= sun_radius < 0.5,
+        "[0, 0.5) rad",
+    )
     res = n if resolution is None else resolution
-    _check("resolution", res, isinstance(res, int | np.integer) and 2 <= res <= 8192,
-           "integers [2, 8192]")
+    _check(
+        "resolution",
+        res,
+        isinstance(res, int | np.integer) and 2 <= res <= 8192,
+        "integers [2, 8192]",
+    )
     sun = np.asarray(sun_direction, dtype=np.float64)
     length = float(np.linalg.norm(sun)) if sun.shape == (3,) else 0.0
-    _check("sun_direction", tuple(sun.ravel()), length > 0 and sun[2] / length > 1e-3,
-           "3-vectors above the horizon (z > 0)")
+    _check(
+        "sun_direction",
+        tuple(sun.ravel()),
+        length > 0 and sun[2] / length > 1e-3,
+        "3-vectors above the horizon (z > 0)",
+    )
     sun = sun / length
 
     nrm = nrm.reshape(-1, 3)
@@ -110,7 +139,8 @@ def _splat(u, v, weight, res):
     i1, j1 = (i0 + 1) % res, (j0 + 1) % res
     index = np.concatenate([i0 * res + j0, i1 * res + j0, i0 * res + j1, i1 * res + j1])
     w = np.concatenate([(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv]) * np.tile(
-        weight, 4)
+        weight, 4
+    )
     return np.bincount(index, weights=w, minlength=res * res).reshape(res, res)
 
 

@@ -36,7 +36,8 @@ def _executor():
     with _pool_lock:
         if _pool is None:
             _pool = concurrent.futures.ThreadPoolExecutor(
-                max_workers=2, thread_name_prefix="ocean_gerstner_fft")
+                max_workers=2, thread_name_prefix="ocean_gerstner_fft"
+            )
         return _pool
 
 
@@ -166,8 +167,10 @@ class FFTOcean:
             ones = np.ones((n // 2 + 1, n), dtype=np.complex128)
             m = np.empty((len(pairs), n, n), dtype=np.complex128)
             for i, (a, b) in enumerate(pairs):
-                full_a, full_b = (self._full_t(ones if self._multipliers[x] is None
-                                               else self._multipliers[x].T) for x in (a, b))
+                full_a, full_b = (
+                    self._full_t(ones if self._multipliers[x] is None else self._multipliers[x].T)
+                    for x in (a, b)
+                )
                 m[i] = full_a + 1j * full_b
             self._multiplier_stacks[pairs] = m
         return m
@@ -199,11 +202,13 @@ class FFTOcean:
             full_t = self._full_t(ht_t)
             if self._threaded and len(pairs) > 1 + len(names) % 2:
                 half = (len(pairs) + 1) // 2
-                groups += [("pairs", tuple(pairs[:half]), full_t),
-                           ("pairs", tuple(pairs[half:]), full_t)]
+                groups += [
+                    ("pairs", tuple(pairs[:half]), full_t),
+                    ("pairs", tuple(pairs[half:]), full_t),
+                ]
             else:
                 groups.append(("pairs", tuple(pairs), full_t))
-            singles = names[len(pairs) * 2:]
+            singles = names[len(pairs) * 2 :]
         else:
             singles = names
         if singles:
@@ -226,8 +231,9 @@ class FFTOcean:
         kind, what, spectrum = work
         n = self.resolution
         if kind == "half":
-            real = np.fft.irfft2(self._half_multipliers(what) * spectrum, s=(n, n),
-                                 axes=(-2, -1), norm="forward")
+            real = np.fft.irfft2(
+                self._half_multipliers(what) * spectrum, s=(n, n), axes=(-2, -1), norm="forward"
+            )
             return dict(zip(what, real, strict=True))
         # kx (contiguous) first, then ky: numpy transposes into a C-ordered buffer for that last
         # pass, so the result's transpose is C-ordered [x, y] and everything downstream streams.

@@ -9,14 +9,17 @@ import numpy as np
 
 def check_settings(threshold, softness, decay_time):
     """ValueError naming the setting unless threshold ∈ [-1, 2], softness ∈ (0, 2], decay ≥ 0."""
-    for name, value, low, high, low_open in (("threshold", threshold, -1.0, 2.0, False),
-                                             ("softness", softness, 0.0, 2.0, True),
-                                             ("decay_time", decay_time, 0.0, 600.0, False)):
+    for name, value, low, high, low_open in (
+        ("threshold", threshold, -1.0, 2.0, False),
+        ("softness", softness, 0.0, 2.0, True),
+        ("decay_time", decay_time, 0.0, 600.0, False),
+    ):
         ok = math.isfinite(value) and (low < value if low_open else low <= value) and value <= high
         if not ok:
             bracket = "(" if low_open else "["
-            raise ValueError(f"{name} = {value!r} is outside the allowed range "
-                             f"{bracket}{low:g}, {high:g}]")
+            raise ValueError(
+                f"{name} = {value!r} is outside the allowed range {bracket}{low:g}, {high:g}]"
+            )
 
 
 def coverage(jacobian, threshold=0.4, softness=0.3):
@@ -33,8 +36,9 @@ class FoamHistory:
     t_j = (⌊t/Δ⌋ − j)·Δ within 3τ before t, c = coverage of J. `jacobian_at(t)` gives J on the
     points; lattice values are cached (pure function values, so the cache changes speed only)."""
 
-    def __init__(self, jacobian_at, threshold=0.4, softness=0.3, decay_time=2.0, step=None,
-                 cache_size=64):
+    def __init__(
+        self, jacobian_at, threshold=0.4, softness=0.3, decay_time=2.0, step=None, cache_size=64
+    ):
         check_settings(threshold, softness, decay_time)
         self._jacobian_at = jacobian_at
         self.threshold, self.softness, self.decay_time = threshold, softness, decay_time

@@ -40,8 +40,13 @@ class WaveSet:
         ph = np.atleast_1d(np.asarray(phase, dtype=np.float64))
         q = np.broadcast_to(np.asarray(steepness, dtype=np.float64), a.shape).copy()
         m = a.shape[0]
-        for name, arr, shape in (("amplitude", a, (m,)), ("wavevector", k, (m, 2)),
-                                 ("omega", w, (m,)), ("phase", ph, (m,)), ("steepness", q, (m,))):
+        for name, arr, shape in (
+            ("amplitude", a, (m,)),
+            ("wavevector", k, (m, 2)),
+            ("omega", w, (m,)),
+            ("phase", ph, (m,)),
+            ("steepness", q, (m,)),
+        ):
             if arr.shape != shape:
                 raise ValueError(f"{name} has shape {arr.shape}, expected {shape}")
             if not np.all(np.isfinite(arr)):
@@ -117,12 +122,14 @@ class WaveSet:
         fields = checks.fields(fields, FIELDS)
         pts = checks.points(points_xy)
         offset = phase.wrapped(self.phase - self.omega * checks.time(t))
-        out = {f: np.empty((pts.shape[0], 3) if f != "jacobian" else pts.shape[0], dtype=dtype)
-               for f in fields}
+        out = {
+            f: np.empty((pts.shape[0], 3) if f != "jacobian" else pts.shape[0], dtype=dtype)
+            for f in fields
+        }
         for start in range(0, pts.shape[0], _CHUNK):
-            block = self._evaluate_block(pts[start:start + _CHUNK], offset, fields)
+            block = self._evaluate_block(pts[start : start + _CHUNK], offset, fields)
             for f in fields:
-                out[f][start:start + _CHUNK] = block[f]
+                out[f][start : start + _CHUNK] = block[f]
         return out
 
     def _coefficients(self):
@@ -133,8 +140,10 @@ class WaveSet:
         kn = np.hypot(k[:, 0], k[:, 1])
         khat = k / np.where(kn > 0, kn, 1.0)[:, None]
         qa = q * a
-        cos_v = np.stack([a, qa * khat[:, 0] * k[:, 0], qa * khat[:, 0] * k[:, 1],
-                          qa * khat[:, 1] * k[:, 1]], axis=1)
+        cos_v = np.stack(
+            [a, qa * khat[:, 0] * k[:, 0], qa * khat[:, 0] * k[:, 1], qa * khat[:, 1] * k[:, 1]],
+            axis=1,
+        )
         sin_v = np.stack([qa * khat[:, 0], qa * khat[:, 1], a * k[:, 0], a * k[:, 1]], axis=1)
         return cos_v, sin_v
 
@@ -167,9 +176,9 @@ class PointEvaluator:
         w = len(waves)
         self._table = np.empty((self.count, 2 * w), dtype=np.float32)
         for start in range(0, self.count, _CHUNK):
-            theta = pts[start:start + _CHUNK] @ waves.wavevector.T
-            self._table[start:start + _CHUNK, :w] = np.cos(theta)
-            self._table[start:start + _CHUNK, w:] = np.sin(theta)
+            theta = pts[start : start + _CHUNK] @ waves.wavevector.T
+            self._table[start : start + _CHUNK, :w] = np.cos(theta)
+            self._table[start : start + _CHUNK, w:] = np.sin(theta)
         self._cos_v, self._sin_v = waves._coefficients()
 
     def evaluate(self, t, fields=FIELDS, dtype=np.float64):
@@ -177,8 +186,9 @@ class PointEvaluator:
         psi = phase.wrapped(self.waves.phase - self.waves.omega * checks.time(t))
         c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
         # [cos k·x | sin k·x] @ [[v_c·c, v_s·s], [−v_c·s, v_s·c]] = [Σ cos θ·v_c | Σ sin θ·v_s]
-        coef = np.block([[self._cos_v * c, self._sin_v * s],
-                         [-self._cos_v * s, self._sin_v * c]]).astype(np.float32)
+        coef = np.block(
+            [[self._cos_v * c, self._sin_v * s], [-self._cos_v * s, self._sin_v * c]]
+        ).astype(np.float32)
         sums = (self._table @ coef).astype(np.float64)
         out = _assemble(sums[:, :4], sums[:, 4:], fields)
         return {name: value.astype(dtype, copy=False) for name, value in out.items()}
@@ -188,8 +198,7 @@ def _assemble(cos_sums, sin_sums, fields):
     """The fields from the eight sums of WaveSet._coefficients, (P, 4) each."""
     out = {}
     if "displacement" in fields:
-        out["displacement"] = np.stack([-sin_sums[:, 0], -sin_sums[:, 1], cos_sums[:, 0]],
-                                       axis=-1)
+        out["displacement"] = np.stack([-sin_sums[:, 0], -sin_sums[:, 1], cos_sums[:, 0]], axis=-1)
     if set(fields) - {"displacement"}:
         xx = 1.0 - cos_sums[:, 1]
         xy = -cos_sums[:, 2]  # ∂X/∂y = ∂Y/∂x
@@ -236,8 +245,9 @@ def _stratified_directions(params, omega, omega_p, rng):
     stratified quantiles, so a small set still spans the spreading instead of one ray."""
     n = omega.shape[0]
     theta = (np.arange(2048) + 0.5) / 2048 * phase.TWO_PI - np.pi
-    d = spreading.directional_spreading(theta[None, :], omega[:, None], omega_p,
-                                        params.spreading, params.swell, params.wind_speed)
+    d = spreading.directional_spreading(
+        theta[None, :], omega[:, None], omega_p, params.spreading, params.swell, params.wind_speed
+    )
     cdf = np.cumsum(d, axis=1)
     cdf /= cdf[:, -1:]
     u = (rng.permutation(n) + rng.random(n)) / n

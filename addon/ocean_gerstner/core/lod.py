@@ -59,8 +59,10 @@ def _check_tolerance(tolerance):
 def _check_resolution(resolution):
     ok = isinstance(resolution, (int, np.integer)) and not isinstance(resolution, bool)
     if not (ok and MIN_RESOLUTION <= resolution <= MAX_RESOLUTION and resolution % 2 == 0):
-        raise ValueError(f"resolution = {resolution!r} must be an even integer in "
-                         f"[{MIN_RESOLUTION}, {MAX_RESOLUTION}]")
+        raise ValueError(
+            f"resolution = {resolution!r} must be an even integer in "
+            f"[{MIN_RESOLUTION}, {MAX_RESOLUTION}]"
+        )
     return int(resolution)
 
 
@@ -69,8 +71,9 @@ def mesh_resolution(tile_size, vertex_spacing, power_of_two=True):
     tile_size (both metres): N ≤ tile_size / vertex_spacing, rounded down to a power of two (or
     to an even size with power_of_two=False), clamped to [16, 4096], the engine's range (so a
     mesh coarser than 16 vertices per tile still gets the minimum tile, which it undersamples)."""
-    ratio = _check_positive("tile_size", tile_size) / _check_positive("vertex_spacing",
-                                                                        vertex_spacing)
+    ratio = _check_positive("tile_size", tile_size) / _check_positive(
+        "vertex_spacing", vertex_spacing
+    )
     if ratio < MIN_RESOLUTION:
         return MIN_RESOLUTION
     if power_of_two:
@@ -125,8 +128,14 @@ def energy_outside_square(params, half_width):
     log_w = np.log(start)[:, None] + u * np.log(stop / start)[:, None]
     omega = np.exp(log_w)
     s = spectra.frequency_spectrum(params, omega)
-    d = spreading.directional_spreading(theta[:, None] - params.wind_direction, omega, wp,
-                                        params.spreading, params.swell, params.wind_speed)
+    d = spreading.directional_spreading(
+        theta[:, None] - params.wind_direction,
+        omega,
+        wp,
+        params.spreading,
+        params.swell,
+        params.wind_speed,
+    )
     f = s * d * omega  # integrand in ln ω
     inner = np.sum(0.5 * (f[:, 1:] + f[:, :-1]) * np.diff(log_w, axis=1), axis=1)
     return float(np.sum(inner) * (2.0 * math.pi / _N_THETA))

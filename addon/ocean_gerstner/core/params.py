@@ -100,8 +100,10 @@ class OceanParams:
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
-            raise ValueError(f"unknown ocean parameter(s) {', '.join(unknown)}; known: "
-                             f"{', '.join(sorted(names))}")
+            raise ValueError(
+                f"unknown ocean parameter(s) {', '.join(unknown)}; known: "
+                f"{', '.join(sorted(names))}"
+            )
         data = dict(data)
         if data.get("depth") in ("inf", "Infinity", "infinity"):
             data["depth"] = math.inf

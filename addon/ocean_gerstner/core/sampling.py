@@ -50,7 +50,7 @@ class GridSampler:
             # A mesh over whole periods of the tile: a few block copies (memcpy speed).
             out = np.empty((len(self._rows), len(self._cols)) + field.shape[2:], field.dtype)
             for (d0, s0, l0), (d1, s1, l1) in self._blocks:
-                out[d0:d0 + l0, d1:d1 + l1] = field[s0:s0 + l0, s1:s1 + l1]
+                out[d0 : d0 + l0, d1 : d1 + l1] = field[s0 : s0 + l0, s1 : s1 + l1]
             return out.reshape((self.count,) + field.shape[2:])
         if self._rows is not None:
             # Two axis gathers, of whole rows and then of columns: 2-4× faster than one flat

@@ -54,16 +54,18 @@ def mitsuyasu_s(ratio, omega_p, wind_speed):
     s_p = 11.5·(g/(ω_p·U10))^2.5."""
     s_p = 11.5 * (GRAVITY / (omega_p * wind_speed)) ** 2.5
     # Each branch sees only its own side of the peak: the other side's power may overflow.
-    return s_p * np.where(ratio <= 1.0, np.minimum(ratio, 1.0) ** 5.0,
-                          np.maximum(ratio, 1.0) ** -2.5)
+    return s_p * np.where(
+        ratio <= 1.0, np.minimum(ratio, 1.0) ** 5.0, np.maximum(ratio, 1.0) ** -2.5
+    )
 
 
 def hasselmann_s(ratio, omega_p, wind_speed):
     """s(ω) of Hasselmann et al. (1980): 6.97·(ω/ω_p)^4.06 below the peak,
     9.77·(ω/ω_p)^μ above, μ = −2.33 − 1.45·(U10·ω_p/g − 1.17)."""
     mu = -2.33 - 1.45 * (wind_speed * omega_p / GRAVITY - 1.17)
-    return np.where(ratio <= 1.0, 6.97 * np.minimum(ratio, 1.0) ** 4.06,
-                    9.77 * np.maximum(ratio, 1.0) ** mu)
+    return np.where(
+        ratio <= 1.0, 6.97 * np.minimum(ratio, 1.0) ** 4.06, 9.77 * np.maximum(ratio, 1.0) ** mu
+    )
 
 
 def donelan_banner_beta(ratio):
