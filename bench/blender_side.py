@@ -37,10 +37,10 @@ def _scene(n, resolutions, foam):
     import bpy
     from bpy_extras import anim_utils
 
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    updater.reset_caches()
+    runtime.clear()
     scene = bpy.context.scene
     scene.render.fps, scene.render.fps_base = 24, 1.0
     scene.frame_set(1)
@@ -154,8 +154,7 @@ def _profile(scene, ours, theirs, start, count):
         "  GridSampler gathers": cum("core/sampling.py", "__call__"),
         "  FoamHistory (foam.py)": cum("core/foam.py", "__call__"),
         "  mesh.write (foreach_set + update)": cum("blender/mesh.py", "write"),
-        "  settings_values + ocean_params": cum("blender/properties.py", "settings_values")
-        + cum("blender/properties.py", "ocean_params"),
+        "  settings → engine inputs (translate)": cum("translate.py", "engine_detail"),
     }
     parts["Blender itself (frame_set − handlers)"] = (
         parts["frame_set (profiled)"] - parts["handlers (Python)"]

@@ -7,7 +7,6 @@ import numpy as np
 
 from .blender_side import TILE
 
-MODELS = ("FFT", "GERSTNER", "SEED_REPORT")
 N = 256
 
 
@@ -15,14 +14,15 @@ def run(log=print, quick=False):
     """Needs the add-on registered (blender_side.run does it)."""
     import bpy
 
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
+    from ocean_gerstner.core import models
 
     frames = 8 if quick else 40
     rows = []
-    for model in MODELS:
+    for model in models.names():
         for foam in (False, True):
             bpy.ops.wm.read_factory_settings(use_empty=True)
-            updater.reset_caches()
+            runtime.clear()
             bpy.ops.ocean_gerstner.add(
                 model=model,
                 preset="moderate_sea",

@@ -28,12 +28,12 @@ def scene(addon, tmp_path, monkeypatch):
     """An empty scene; user presets go to a temporary folder."""
     import bpy
 
-    from ocean_gerstner.blender import presets_io, updater
+    from ocean_gerstner.blender import presets_io, runtime
 
     monkeypatch.setattr(presets_io, "user_dir", lambda: tmp_path / "user_presets")
     (tmp_path / "user_presets").mkdir()
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    updater.reset_caches()
+    runtime.clear()
     return bpy.context.scene
 
 

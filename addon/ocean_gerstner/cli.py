@@ -21,7 +21,6 @@ import tempfile
 import time
 
 ENGINES = ("CYCLES", "EEVEE")
-MODELS = ("FFT", "GERSTNER", "SEED_REPORT")
 
 
 def _frames(text):
@@ -56,6 +55,8 @@ def _samples(text):
 
 
 def parser():
+    from .core import models  # numpy only: the argument errors stay fast
+
     p = argparse.ArgumentParser(
         prog="python -m ocean_gerstner",
         description="Ocean scenes rendered with the embedded Blender.",
@@ -66,7 +67,7 @@ def parser():
     source = r.add_mutually_exclusive_group()
     source.add_argument("--preset", help="preset to build the scene from (default moderate_sea)")
     source.add_argument("--blend", type=pathlib.Path, help="render this .blend file instead")
-    r.add_argument("--model", choices=MODELS, help="override the preset's wave model")
+    r.add_argument("--model", choices=models.names(), help="override the preset's wave model")
     r.add_argument(
         "--frames",
         type=_frames,

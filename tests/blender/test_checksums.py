@@ -91,11 +91,11 @@ def digests(scene_factory):
 def test_mesh_data_is_pinned_for_every_preset_and_model(scene):
     import bpy
 
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
     def fresh():
         bpy.ops.wm.read_factory_settings(use_empty=True)
-        updater.reset_caches()
+        runtime.clear()
         return bpy.context.scene
 
     got = digests(fresh)

@@ -98,12 +98,12 @@ def test_floor_is_reused_hidden_when_off_and_caustics_only_when_shown(scene, mon
 def test_failed_add_with_a_floor_leaves_nothing_behind(scene, monkeypatch):
     import bpy
 
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
     def refuse(*args, **kwargs):
         raise ValueError("resolution = 4096 needs more memory than the budget allows")
 
-    monkeypatch.setattr(updater._engines, "get", refuse)
+    monkeypatch.setattr(runtime.OceanRuntime, "engine", refuse)
     before = _counts()
     with pytest.raises(RuntimeError, match="needs more memory"):
         bpy.ops.ocean_gerstner.add(preset="shallow_lagoon")
@@ -130,9 +130,9 @@ def test_tile_foam_image_is_the_tile_foam_only_when_asked(scene):
     s.foam_image = True
     scene.frame_set(7)
     got = _pixels(bpy.data.images["Ocean Foam"])
-    from ocean_gerstner.blender.properties import ocean_params, settings_values
+    from ocean_gerstner.translate import ocean_params
 
-    params = ocean_params(settings_values(s))
+    params = ocean_params(s)
     fps = scene.render.fps / scene.render.fps_base
     jac = FFTOcean(params).evaluate(7 / fps, fields=("jacobian",))["jacobian"]
     want = foam.coverage(jac, threshold=s.foam_threshold)
@@ -181,20 +181,20 @@ def test_hidden_oceans_are_not_updated_for_what_hides_them(scene, tmp_path):
 def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_computed(
     scene, monkeypatch
 ):
-    from ocean_gerstner.blender import engines
+    from ocean_gerstner.core import models
 
     built, asked = [], []
 
-    class Counting(engines.FFTOcean):
+    class Counting(models.FFTOcean):
         def __init__(self, params, **kw):
             built.append(params)
             super().__init__(params, **kw)
 
-        def evaluate(self, t, fields=engines.FIELDS, dtype=np.float64):
+        def evaluate(self, t, fields=models.FIELDS, dtype=np.float64):
             asked.append(tuple(fields))
             return super().evaluate(t, fields, dtype)
 
-    monkeypatch.setattr(engines, "FFTOcean", Counting)
+    monkeypatch.setattr(models, "FFTOcean", Counting)
     obj = _add(
         preset="moderate_sea", vertex_resolution=16, add_camera=False, add_sky=False, add_sun=False
     )
@@ -216,9 +216,9 @@ def test_auto_detail_keeps_the_measured_error_within_the_budget(scene):
     """With Auto Detail the FFT resolution comes from the error budget: the mesh heights differ
     from the full tile the mesh can show (256², float64 core) by an RMS within the tolerance
     of Hs, and a looser budget takes fewer modes."""
-    from ocean_gerstner.blender import detail
-    from ocean_gerstner.blender.properties import ocean_params, settings_values
+    from ocean_gerstner import translate
     from ocean_gerstner.core import FFTOcean, spectra
+    from ocean_gerstner.translate import ocean_params
 
     obj = _add(
         preset="moderate_sea",
@@ -232,7 +232,7 @@ def test_auto_detail_keeps_the_measured_error_within_the_budget(scene):
     )
     s = obj.ocean_gerstner
     fps = scene.render.fps / scene.render.fps_base
-    reference = FFTOcean(ocean_params(settings_values(s)))
+    reference = FFTOcean(ocean_params(s))
     omega = np.linspace(0.02, 40.0, 200001)
     hs = spectra.significant_wave_height(spectra.frequency_spectrum(reference.params, omega), omega)
     s.use_tolerance = True
@@ -240,7 +240,7 @@ def test_auto_detail_keeps_the_measured_error_within_the_budget(scene):
     for tolerance in (0.02, 0.06):
         s.tolerance = tolerance
         scene.frame_set(4)
-        n = detail.engine_detail(settings_values(s)).params.resolution
+        n = translate.engine_detail(s).params.resolution
         want = reference.evaluate(4 / fps, fields=("displacement",))["displacement"][..., 2]
         got = positions(obj)[:, 2].reshape(257, 257)[:-1, :-1]  # vertex i: node i - 128
         got = np.roll(got, -128, axis=(0, 1))

@@ -139,9 +139,9 @@ def test_a_frame_does_not_depend_on_the_frames_before(scene):
     first = positions(obj), attribute(obj, "ocean_foam", 1)
     for frame in (3, 90, 41, 39, 0):
         scene.frame_set(frame)
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
-    updater.reset_caches()  # also with the foam history rebuilt from nothing
+    runtime.clear()  # also with the foam history rebuilt from nothing
     for frame in (12, 40):
         scene.frame_set(frame)
     np.testing.assert_array_equal(positions(obj), first[0])
@@ -212,12 +212,12 @@ def test_unknown_preset_is_refused_and_changes_nothing(scene):
 def test_a_failure_while_building_leaves_the_scene_unchanged(scene, monkeypatch):
     import bpy
 
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
     def refuse(*args, **kwargs):
         raise ValueError("resolution = 4096 needs more memory than the budget allows")
 
-    monkeypatch.setattr(updater._engines, "get", refuse)
+    monkeypatch.setattr(runtime.OceanRuntime, "engine", refuse)
     counts = {
         name: len(getattr(bpy.data, name))
         for name in ("objects", "meshes", "cameras", "lights", "worlds", "materials")
@@ -229,14 +229,14 @@ def test_a_failure_while_building_leaves_the_scene_unchanged(scene, monkeypatch)
 
 
 def test_core_errors_in_updates_are_reported_not_raised(scene, monkeypatch):
-    from ocean_gerstner.blender import updater
+    from ocean_gerstner.blender import runtime
 
     obj = _add(size=50.0, vertex_resolution=12, add_camera=False, add_sun=False, add_sky=False)
 
     def refuse(*args, **kwargs):
         raise ValueError("wind_speed = 61 is outside the allowed range [0, 60]")
 
-    monkeypatch.setattr(updater._engines, "get", refuse)
+    monkeypatch.setattr(runtime.OceanRuntime, "engine", refuse)
     obj.ocean_gerstner.seed = 9  # update callback: must not raise
     assert "wind_speed = 61" in obj.ocean_gerstner.last_error
     scene.frame_set(8)  # frame handler: must not raise either
@@ -289,9 +289,9 @@ def test_the_fft_tile_never_exceeds_what_the_mesh_can_show(scene):
 
 def test_gerstner_without_room_for_its_table_sums_directly(scene, monkeypatch):
     """Above the table's memory budget the updater falls back to direct sums: same surface."""
-    from ocean_gerstner.blender import engines
+    from ocean_gerstner.core import models
 
-    monkeypatch.setattr(engines, "POINT_TABLE_BUDGET", 0)
+    monkeypatch.setattr(models, "POINT_TABLE_BUDGET", 0)
     obj = _add(
         model="GERSTNER",
         size=120.0,

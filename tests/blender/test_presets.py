@@ -2,6 +2,7 @@
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -89,12 +90,12 @@ def test_foam_presets_whiten_the_sea_as_much_as_real_whitecaps(scene, name):
     fraction of the render tile whose instantaneous foam is at least half, over a few times,
     within a factor of two of W."""
     from ocean_gerstner.blender import presets_io
-    from ocean_gerstner.blender.properties import ocean_params
     from ocean_gerstner.core import FFTOcean, foam
+    from ocean_gerstner.translate import ocean_params
 
     v = presets_io.load(presets_io.path_of(name))
     assert v["foam_enabled"]
-    ocean = FFTOcean(ocean_params(v, render=True))
+    ocean = FFTOcean(ocean_params(SimpleNamespace(**v), render=True))
     white = np.mean(
         [
             foam.coverage(
@@ -118,20 +119,22 @@ def test_the_wave_height_a_preset_promises_is_the_one_it_makes(scene, name):
     import re
 
     from ocean_gerstner.blender import presets_io
-    from ocean_gerstner.blender.properties import ocean_params
     from ocean_gerstner.core import FFTOcean, spectra
+    from ocean_gerstner.translate import ocean_params
 
     path = presets_io.path_of(name)
     promised = re.search(r"Hs about ([0-9.]+) (cm|m)\b", presets_io.describe(path))
     assert promised, "the description states no wave height"
     hs_promised = float(promised[1]) / (100.0 if promised[2] == "cm" else 1.0)
     v = presets_io.load(path)
-    params = ocean_params(v, render=True)
+    params = ocean_params(SimpleNamespace(**v), render=True)
     omega = np.linspace(0.02, 40.0, 400001)
     hs_spectrum = spectra.significant_wave_height(spectra.frequency_spectrum(params, omega), omega)
     assert hs_spectrum == pytest.approx(hs_promised, rel=0.1)
     tiles = [
-        FFTOcean(ocean_params(dict(v, seed=seed))).evaluate(0.0, fields=("displacement",))
+        FFTOcean(ocean_params(SimpleNamespace(**dict(v, seed=seed)))).evaluate(
+            0.0, fields=("displacement",)
+        )
         for seed in range(6)
     ]
     hs_tiles = np.mean([4 * t["displacement"][..., 2].std() for t in tiles])

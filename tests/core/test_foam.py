@@ -74,9 +74,9 @@ def test_persistent_foam_is_the_faded_maximum_over_the_lattice_window():
     hist = foam.FoamHistory(jac, threshold=0.4, softness=0.3, decay_time=tau, step=step)
     for t in rng.uniform(0.0, 40.0, size=25):
         last = math.floor(t / step)
-        want = foam.coverage(jac(t)).astype(np.float64)
+        want = foam.coverage(jac(t), 0.4, 0.3).astype(np.float64)
         for index in range(last, last - math.ceil(3 * tau / step) - 1, -1):
-            faded = foam.coverage(jac(index * step)) * math.exp(-(t - index * step) / tau)
+            faded = foam.coverage(jac(index * step), 0.4, 0.3) * math.exp(-(t - index * step) / tau)
             want = np.maximum(want, faded)
         got = hist(t)
         assert got.dtype == np.float32

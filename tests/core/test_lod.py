@@ -180,7 +180,10 @@ def test_a_calm_needs_nothing():
 @pytest.mark.parametrize(
     ("call", "match"),
     [
-        (lambda: lod.fft_resolution(OceanParams(), 0.0), r"tolerance = 0.0 is outside .*\(0, 1\]"),
+        (
+            lambda: lod.fft_resolution(OceanParams(), 0.0),
+            r"tolerance = 0.0 is outside .*\(0, 1\]",
+        ),
         (lambda: lod.fft_resolution(OceanParams(), 1.5), r"tolerance = 1.5 is outside"),
         (lambda: lod.gerstner_count(OceanParams(), math.nan), r"tolerance = nan"),
         (lambda: lod.gerstner_count(OceanParams(), "0.1"), r"tolerance = '0.1' must be a number"),
@@ -195,7 +198,7 @@ def test_a_calm_needs_nothing():
         ),
         (
             lambda: lod.gerstner_error(OceanParams(), 0),
-            r"count = 0 must be an integer in \[1, 4096\]",
+            r"count = 0 is outside the allowed range \[1, 4096\]",
         ),
     ],
 )

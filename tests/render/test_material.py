@@ -131,12 +131,12 @@ def test_foam_shows_where_the_surface_is_compressed(scene, tmp_path):
     )
     assert img[jac_low].mean() > 1.3 * img[clear].mean()
 
-    from ocean_gerstner.blender.properties import ocean_params, settings_values
     from ocean_gerstner.core import FFTOcean
+    from ocean_gerstner.translate import ocean_params
 
     s = obj.ocean_gerstner
     fps = scene.render.fps / scene.render.fps_base
-    tile = FFTOcean(ocean_params(settings_values(s), render=True))
+    tile = FFTOcean(ocean_params(s, render=True))
     jac = tile.evaluate(3 / fps, fields=("jacobian",))["jacobian"]
     # Vertex i rests at x = -size/2 + i·L/N: tile node i - N/2 (the mesh is centred).
     jac = np.roll(jac, (n - 1) // 2, axis=(0, 1)).T

@@ -32,7 +32,7 @@ params_strategy = st.builds(
     tile_size=_log_uniform(0.01, 1e5),
     resolution=st.sampled_from([16, 32, 48, 64]),
     choppiness=st.floats(0.0, 10.0),
-    seed=st.integers(0, 2**32 - 1),
+    seed=st.integers(0, 2**31 - 1),
 )
 times = st.one_of(st.just(0.0), st.floats(0.0, 1e8))
 

@@ -12,8 +12,8 @@ import numpy as np
 from mathutils import Vector
 
 from ..core import caustics
-from .material import NodeBuilder, socket_by_id
-from .textures import light_direction, write_image
+from .nodes import NodeBuilder, inp, out
+from .textures import write_image
 
 FLOOR_TAG = "ocean_gerstner_floor"
 FLOOR_COLOR = (0.55, 0.47, 0.33, 1.0)  # wet sand
@@ -39,9 +39,9 @@ def _floor_material(name, image):
     b = NodeBuilder(tree)
     coords = b.node("ShaderNodeTexCoord", -1100, 0)
     offset = b.node("ShaderNodeVectorMath", -900, 0, operation="SUBTRACT", name="Offset")
-    b.link(coords.outputs["Object"], offset.inputs[0])
+    b.link(out(coords, "Object"), offset.inputs[0])
     scale = b.node("ShaderNodeVectorMath", -700, 0, operation="SCALE", name="Scale")
-    b.link(offset.outputs["Vector"], scale.inputs[0])
+    b.link(out(offset, "Vector"), scale.inputs[0])
     tex = b.node(
         "ShaderNodeTexImage",
         -500,
@@ -51,15 +51,15 @@ def _floor_material(name, image):
         interpolation="Cubic",
         name="Caustics",
     )
-    b.link(scale.outputs["Vector"], tex.inputs["Vector"])
+    b.link(out(scale, "Vector"), inp(tex, "Vector"))
     albedo = b.node("ShaderNodeMix", -250, 0, data_type="RGBA", blend_type="MULTIPLY")
-    socket_by_id(albedo.inputs, "Factor_Float").default_value = 1.0
-    socket_by_id(albedo.inputs, "A_Color").default_value = FLOOR_COLOR
-    b.link(tex.outputs["Color"], socket_by_id(albedo.inputs, "B_Color"))
+    inp(albedo, "Factor_Float").default_value = 1.0
+    inp(albedo, "A_Color").default_value = FLOOR_COLOR
+    b.link(out(tex, "Color"), inp(albedo, "B_Color"))
     bsdf = b.node("ShaderNodeBsdfDiffuse", 0, 0)
-    b.link(socket_by_id(albedo.outputs, "Result_Color"), bsdf.inputs["Color"])
-    out = b.node("ShaderNodeOutputMaterial", 250, 0)
-    b.link(bsdf.outputs[0], out.inputs["Surface"])
+    b.link(out(albedo, "Result_Color"), inp(bsdf, "Color"))
+    output = b.node("ShaderNodeOutputMaterial", 250, 0)
+    b.link(bsdf.outputs[0], inp(output, "Surface"))
     return mat
 
 
@@ -80,7 +80,7 @@ def _show(floor, image, offset_xy=None, period=None):
     nodes["Caustics"].image = image
     if period is not None:
         nodes["Offset"].inputs[1].default_value = (offset_xy[0], offset_xy[1], 0.0)
-        nodes["Scale"].inputs["Scale"].default_value = 1.0 / period
+        inp(nodes["Scale"], "Scale").default_value = 1.0 / period
 
 
 def ensure_floor(ocean_obj, collection):
@@ -126,17 +126,9 @@ def caustics_wanted(ocean_obj, rendering):
     return s.caustics_enabled and not (floor.hide_render if rendering else floor.hide_viewport)
 
 
-def scene_sun(scene):
-    """Unit vector towards the scene's first rendered sun lamp (zenith if there is none)."""
-    for obj in scene.objects:
-        if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render:
-            return light_direction(obj)
-    return np.array([0.0, 0.0, 1.0])
-
-
 def update_caustics(ocean_obj, sun, result, grid_n):
     """Write the floor's caustic image from this frame's fields, lit by `sun` (world-space unit
-    vector towards it, see scene_sun). FFT: the periodic tile (its
+    vector towards it, see sun.scene_sun). FFT: the periodic tile (its
     "tile" fields); Gerstner: the mesh's grid_n × grid_n vertices, taken as one tile (light
     leaving one edge re-enters at the other, a small error at the plane's rim only)."""
     s = ocean_obj.ocean_gerstner

@@ -10,6 +10,9 @@ Normals and foam are the engine's mesh attributes (`ocean_normal`, object space;
 
 import bpy
 
+from ..core import ranges
+from .nodes import NodeBuilder, group_input, group_output, inp, out
+
 GROUP_NAME = "Ocean Water"
 MATERIAL_NAME = "Ocean Water"
 NORMAL_ATTRIBUTE = "ocean_normal"
@@ -18,92 +21,36 @@ FOAM_ATTRIBUTE = "ocean_foam"
 _VERSION = 2
 _TAG = "ocean_gerstner_version"
 
-# name, socket type, default, min, max, tooltip
+# name, socket type, default, min, max, tooltip; the settings' own defaults come from core.ranges.
+_WATER_COLOR = (*ranges.default("water_color"), 1.0)
+_ROUGHNESS = ranges.RANGES["roughness"]
+_ABSORPTION = ranges.RANGES["absorption_distance"]
+# fmt: off
 _INPUTS = (
-    (
-        "Water Color",
-        "NodeSocketColor",
-        (0.015, 0.11, 0.13, 1.0),
-        None,
-        None,
-        "Colour of the light scattered back by deep water",
-    ),
-    (
-        "Absorption Color",
-        "NodeSocketColor",
-        (0.25, 0.70, 0.80, 1.0),
-        None,
-        None,
-        "Tint left after light travels one absorption distance through the water",
-    ),
-    (
-        "Roughness",
-        "NodeSocketFloat",
-        0.02,
-        0.0,
-        1.0,
-        "GGX roughness of reflection and refraction (0 = mirror-flat facets)",
-    ),
+    ("Water Color", "NodeSocketColor", _WATER_COLOR, None, None,
+     "Colour of the light scattered back by deep water"),
+    ("Absorption Color", "NodeSocketColor", (0.25, 0.70, 0.80, 1.0), None, None,
+     "Tint left after light travels one absorption distance through the water"),
+    ("Roughness", "NodeSocketFloat", _ROUGHNESS.default, _ROUGHNESS.low, _ROUGHNESS.high,
+     "GGX roughness of reflection and refraction (0 = mirror-flat facets)"),
     ("IOR", "NodeSocketFloat", 1.333, 1.0, 2.0, "Index of refraction (water: 1.333)"),
-    (
-        "Schlick",
-        "NodeSocketFloat",
-        0.0,
-        0.0,
-        1.0,
-        "0 = Blender's Fresnel node, 1 = Schlick's approximation F0 + (1 - F0)(1 - cos)^5",
-    ),
-    (
-        "Absorption Distance",
-        "NodeSocketFloat",
-        8.0,
-        0.01,
-        10000.0,
-        "Distance in metres over which transmitted light falls to 1/e",
-    ),
-    (
-        "Scattering",
-        "NodeSocketFloat",
-        1.0,
-        0.0,
-        10.0,
-        "Scale of the water colour used as the scattering coefficient (Cycles volume)",
-    ),
-    (
-        "Depth",
-        "NodeSocketFloat",
-        200.0,
-        0.0,
-        100000.0,
-        "Water depth in metres seen through the surface (EEVEE body colour)",
-    ),
-    (
-        "Normal",
-        "NodeSocketVector",
-        (0.0, 0.0, 0.0),
-        None,
-        None,
-        "World-space normal from the engine; zero falls back to the mesh normal",
-    ),
+    ("Schlick", "NodeSocketFloat", 0.0, 0.0, 1.0,
+     "0 = Blender's Fresnel node, 1 = Schlick's approximation F0 + (1 - F0)(1 - cos)^5"),
+    ("Absorption Distance", "NodeSocketFloat", _ABSORPTION.default, _ABSORPTION.low,
+     _ABSORPTION.high, "Distance in metres over which transmitted light falls to 1/e"),
+    ("Scattering", "NodeSocketFloat", 1.0, 0.0, 10.0,
+     "Scale of the water colour used as the scattering coefficient (Cycles volume)"),
+    ("Depth", "NodeSocketFloat", 200.0, 0.0, 100000.0,
+     "Water depth in metres seen through the surface (EEVEE body colour)"),
+    ("Normal", "NodeSocketVector", (0.0, 0.0, 0.0), None, None,
+     "World-space normal from the engine; zero falls back to the mesh normal"),
     ("Foam", "NodeSocketFloat", 0.0, 0.0, 1.0, "Foam amount from the engine (0..1)"),
     ("Foam Strength", "NodeSocketFloat", 1.0, 0.0, 1.0, "Multiplier of the engine's foam"),
     ("Foam Color", "NodeSocketColor", (0.85, 0.88, 0.88, 1.0), None, None, "Colour of foam"),
-    (
-        "Foam Scale",
-        "NodeSocketFloat",
-        1.5,
-        0.01,
-        100.0,
-        "Frequency of the breaking-up noise, per metre",
-    ),
-    (
-        "Foam Breakup",
-        "NodeSocketFloat",
-        0.6,
-        0.0,
-        1.0,
-        "How strongly the noise tears the foam into patches",
-    ),
+    ("Foam Scale", "NodeSocketFloat", 1.5, 0.01, 100.0,
+     "Frequency of the breaking-up noise, per metre"),
+    ("Foam Breakup", "NodeSocketFloat", 0.6, 0.0, 1.0,
+     "How strongly the noise tears the foam into patches"),
 )
 _OUTPUTS = (
     ("Surface", "NodeSocketShader", "Surface shader for Cycles (pairs with Volume)"),
@@ -112,41 +59,7 @@ _OUTPUTS = (
     ("Fresnel", "NodeSocketFloat", "Reflectance used for the mix"),
     ("Foam Mask", "NodeSocketFloat", "Foam coverage after the breaking-up noise"),
 )
-
-
-class NodeBuilder:
-    """Tiny helper: create nodes and links with less noise."""
-
-    def __init__(self, tree):
-        self.tree = tree
-        self.nodes = tree.nodes
-        self.links = tree.links
-
-    def node(self, kind, x=0, y=0, **props):
-        n = self.nodes.new(kind)
-        n.location = (x, y)
-        for key, value in props.items():
-            setattr(n, key, value)
-        return n
-
-    def link(self, out, inp):
-        self.links.new(out, inp)
-
-    def math(self, op, a, b=None, x=0, y=0, clamp=False):
-        n = self.node("ShaderNodeMath", x, y, operation=op, use_clamp=clamp)
-        for sock, v in zip(n.inputs, (a, b), strict=False):
-            if v is None:
-                continue
-            if isinstance(v, int | float):
-                sock.default_value = v
-            else:
-                self.link(v, sock)
-        return n.outputs[0]
-
-
-def socket_by_id(sockets, identifier):
-    """Socket by identifier: names repeat on nodes such as Mix (A_Float, A_Color, ...)."""
-    return next(s for s in sockets if s.identifier == identifier)
+# fmt: on
 
 
 def _build_group(group):
@@ -163,37 +76,43 @@ def _build_group(group):
         group.interface.new_socket(name, in_out="OUTPUT", socket_type=kind, description=tip)
 
     b = NodeBuilder(group)
-    gi = b.node("NodeGroupInput", -1400, 0).outputs
-    go = b.node("NodeGroupOutput", 900, 0).inputs
-    geo = b.node("ShaderNodeNewGeometry", -1400, 400).outputs
+    group_in = b.node("NodeGroupInput", -1400, 0)
+    group_out = b.node("NodeGroupOutput", 900, 0)
+    geo = b.node("ShaderNodeNewGeometry", -1400, 400)
+
+    def gi(name):
+        return group_input(group_in, name)
+
+    def go(name):
+        return group_output(group_out, name)
 
     # Normal: the engine's, unless the attribute is missing (zero vector) -> mesh normal.
     length = b.node("ShaderNodeVectorMath", -1150, 300, operation="LENGTH")
-    b.link(gi["Normal"], length.inputs[0])
-    has_normal = b.math("GREATER_THAN", length.outputs["Value"], 0.5, -950, 300)
+    b.link(gi("Normal"), length.inputs[0])
+    has_normal = b.math("GREATER_THAN", out(length, "Value"), 0.5, -950, 300)
     pick = b.node("ShaderNodeMix", -800, 250, data_type="VECTOR")
-    b.link(has_normal, socket_by_id(pick.inputs, "Factor_Float"))
-    b.link(geo["Normal"], socket_by_id(pick.inputs, "A_Vector"))
-    b.link(gi["Normal"], socket_by_id(pick.inputs, "B_Vector"))
+    b.link(has_normal, inp(pick, "Factor_Float"))
+    b.link(out(geo, "Normal"), inp(pick, "A_Vector"))
+    b.link(gi("Normal"), inp(pick, "B_Vector"))
     # Normalise after picking: normalising the zero vector gives NaN, which 0 * NaN keeps.
     unit = b.node("ShaderNodeVectorMath", -650, 250, operation="NORMALIZE")
-    b.link(socket_by_id(pick.outputs, "Result_Vector"), unit.inputs[0])
-    normal = unit.outputs["Vector"]
+    b.link(out(pick, "Result_Vector"), unit.inputs[0])
+    normal = out(unit, "Vector")
 
     # Fresnel: Blender's node, and Schlick F0 + (1 - F0)(1 - |N.I|)^5, F0 = ((n-1)/(n+1))^2.
     fresnel_node = b.node("ShaderNodeFresnel", -600, 450)
-    b.link(gi["IOR"], fresnel_node.inputs["IOR"])
-    b.link(normal, fresnel_node.inputs["Normal"])
+    b.link(gi("IOR"), inp(fresnel_node, "IOR"))
+    b.link(normal, inp(fresnel_node, "Normal"))
     dot = b.node("ShaderNodeVectorMath", -600, 250, operation="DOT_PRODUCT")
     b.link(normal, dot.inputs[0])
-    b.link(geo["Incoming"], dot.inputs[1])
-    cos = b.math("MINIMUM", b.math("ABSOLUTE", dot.outputs["Value"], x=-450, y=250), 1.0, -300, 250)
+    b.link(out(geo, "Incoming"), dot.inputs[1])
+    cos = b.math("MINIMUM", b.math("ABSOLUTE", out(dot, "Value"), x=-450, y=250), 1.0, -300, 250)
     f0 = b.math(
         "POWER",
         b.math(
             "DIVIDE",
-            b.math("SUBTRACT", gi["IOR"], 1.0, -600, 50),
-            b.math("ADD", gi["IOR"], 1.0, -600, -100),
+            b.math("SUBTRACT", gi("IOR"), 1.0, -600, 50),
+            b.math("ADD", gi("IOR"), 1.0, -600, -100),
             -450,
             0,
         ),
@@ -210,44 +129,44 @@ def _build_group(group):
         150,
     )
     choose = b.node("ShaderNodeMix", 450, 400, data_type="FLOAT", clamp_factor=True)
-    b.link(gi["Schlick"], socket_by_id(choose.inputs, "Factor_Float"))
-    b.link(fresnel_node.outputs["Factor"], socket_by_id(choose.inputs, "A_Float"))
-    b.link(schlick, socket_by_id(choose.inputs, "B_Float"))
-    fresnel = socket_by_id(choose.outputs, "Result_Float")
-    b.link(fresnel, go["Fresnel"])
+    b.link(gi("Schlick"), inp(choose, "Factor_Float"))
+    b.link(out(fresnel_node, "Fac"), inp(choose, "A_Float"))
+    b.link(schlick, inp(choose, "B_Float"))
+    fresnel = out(choose, "Result_Float")
+    b.link(fresnel, go("Fresnel"))
 
     glossy = b.node("ShaderNodeBsdfGlossy", 0, -200, distribution="GGX")
     refraction = b.node("ShaderNodeBsdfRefraction", 0, -400, distribution="GGX")
     for n in (glossy, refraction):
-        n.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-        b.link(gi["Roughness"], n.inputs["Roughness"])
-        b.link(normal, n.inputs["Normal"])
-    b.link(gi["IOR"], refraction.inputs["IOR"])
+        inp(n, "Color").default_value = (1.0, 1.0, 1.0, 1.0)
+        b.link(gi("Roughness"), inp(n, "Roughness"))
+        b.link(normal, inp(n, "Normal"))
+    b.link(gi("IOR"), inp(refraction, "IOR"))
 
     # Foam: the engine's amount, torn into patches where it is thin by a noise threshold.
     coords = b.node("ShaderNodeTexCoord", -1400, -700)
     noise = b.node("ShaderNodeTexNoise", -1150, -700)
-    noise.inputs["Detail"].default_value = 6.0
-    noise.inputs["Roughness"].default_value = 0.6
-    b.link(coords.outputs["Object"], noise.inputs["Vector"])
-    b.link(gi["Foam Scale"], noise.inputs["Scale"])
-    amount = b.math("MULTIPLY", gi["Foam"], gi["Foam Strength"], -1150, -950)
-    threshold = b.math("MULTIPLY", noise.outputs["Factor"], gi["Foam Breakup"], -950, -700)
+    inp(noise, "Detail").default_value = 6.0
+    inp(noise, "Roughness").default_value = 0.6
+    b.link(out(coords, "Object"), inp(noise, "Vector"))
+    b.link(gi("Foam Scale"), inp(noise, "Scale"))
+    amount = b.math("MULTIPLY", gi("Foam"), gi("Foam Strength"), -1150, -950)
+    threshold = b.math("MULTIPLY", out(noise, "Fac"), gi("Foam Breakup"), -950, -700)
     ramp = b.node("ShaderNodeMapRange", -750, -800, interpolation_type="SMOOTHSTEP", clamp=True)
-    b.link(amount, ramp.inputs["Value"])
-    b.link(threshold, ramp.inputs["From Min"])
-    b.link(b.math("ADD", threshold, 0.3, -950, -900), ramp.inputs["From Max"])
+    b.link(amount, inp(ramp, "Value"))
+    b.link(threshold, inp(ramp, "From Min"))
+    b.link(b.math("ADD", threshold, 0.3, -950, -900), inp(ramp, "From Max"))
     foam_mask = b.math(
         "MULTIPLY",
-        ramp.outputs["Result"],
+        out(ramp, "Result"),
         b.math("GREATER_THAN", amount, 1e-4, -750, -1000),
         -550,
         -850,
     )
-    b.link(foam_mask, go["Foam Mask"])
+    b.link(foam_mask, go("Foam Mask"))
     foam = b.node("ShaderNodeBsdfDiffuse", -300, -1000)
-    b.link(gi["Foam Color"], foam.inputs["Color"])
-    b.link(normal, foam.inputs["Normal"])
+    b.link(gi("Foam Color"), inp(foam, "Color"))
+    b.link(normal, inp(foam, "Normal"))
 
     # Shadow rays pass: the floor gets sunlight (its caustic texture stands in for focusing).
     light_path = b.node("ShaderNodeLightPath", 300, -1000)
@@ -263,28 +182,28 @@ def _build_group(group):
         b.link(water.outputs[0], foamed.inputs[1])
         b.link(foam.outputs[0], foamed.inputs[2])
         shadow = b.node("ShaderNodeMixShader", x + 300, y)
-        b.link(light_path.outputs["Is Shadow Ray"], shadow.inputs[0])
+        b.link(out(light_path, "Is Shadow Ray"), shadow.inputs[0])
         b.link(foamed.outputs[0], shadow.inputs[1])
         b.link(see_through.outputs[0], shadow.inputs[2])
         return shadow.outputs[0]
 
-    b.link(surface(refraction.outputs[0], 400, -300), go["Surface"])
+    b.link(surface(refraction.outputs[0], 400, -300), go("Surface"))
 
     # EEVEE: body lobe (1 - T) + see-through T, with T the transmittance down to the floor.
     # Transparency, not refraction: EEVEE refracts only what the screen or the probes hold, and
     # the floor under the water is in neither; for deep water T ≈ 0 and the body colour shows.
     body = b.node("ShaderNodeBsdfDiffuse", 0, -600)
-    b.link(gi["Water Color"], body.inputs["Color"])
-    b.link(normal, body.inputs["Normal"])
-    optical = b.math("DIVIDE", gi["Depth"], gi["Absorption Distance"], 0, -800)
+    b.link(gi("Water Color"), inp(body, "Color"))
+    b.link(normal, inp(body, "Normal"))
+    optical = b.math("DIVIDE", gi("Depth"), gi("Absorption Distance"), 0, -800)
     transmit = b.math("EXPONENT", b.math("MULTIPLY", optical, -1.0, 150, -800), x=300, y=-800)
     tint = b.node("ShaderNodeBsdfTransparent", 0, -750)
-    b.link(gi["Absorption Color"], tint.inputs["Color"])
+    b.link(gi("Absorption Color"), inp(tint, "Color"))
     under = b.node("ShaderNodeMixShader", 300, -600)
     b.link(transmit, under.inputs[0])
     b.link(body.outputs[0], under.inputs[1])
     b.link(tint.outputs[0], under.inputs[2])
-    b.link(surface(under.outputs[0], 450, -600), go["Surface EEVEE"])
+    b.link(surface(under.outputs[0], 450, -600), go("Surface EEVEE"))
 
     # Cycles volume (one Principled Volume: Absorption + Scatter added together overflow
     # Cycles' closure stack on an open plane): density 1/distance, sigma_s = density * colour,
@@ -292,15 +211,15 @@ def _build_group(group):
     scatter_color = b.node(
         "ShaderNodeMix", 0, 700, data_type="RGBA", blend_type="MULTIPLY", clamp_result=True
     )
-    socket_by_id(scatter_color.inputs, "Factor_Float").default_value = 1.0
-    b.link(gi["Water Color"], socket_by_id(scatter_color.inputs, "A_Color"))
-    b.link(gi["Scattering"], socket_by_id(scatter_color.inputs, "B_Color"))
+    inp(scatter_color, "Factor_Float").default_value = 1.0
+    b.link(gi("Water Color"), inp(scatter_color, "A_Color"))
+    b.link(gi("Scattering"), inp(scatter_color, "B_Color"))
     volume = b.node("ShaderNodeVolumePrincipled", 200, 600)
-    volume.inputs["Anisotropy"].default_value = 0.6  # water scatters forwards
-    b.link(socket_by_id(scatter_color.outputs, "Result_Color"), volume.inputs["Color"])
-    b.link(gi["Absorption Color"], volume.inputs["Absorption Color"])
-    b.link(b.math("DIVIDE", 1.0, gi["Absorption Distance"], 0, 450), volume.inputs["Density"])
-    b.link(volume.outputs[0], go["Volume"])
+    inp(volume, "Anisotropy").default_value = 0.6  # water scatters forwards
+    b.link(out(scatter_color, "Result_Color"), inp(volume, "Color"))
+    b.link(gi("Absorption Color"), inp(volume, "Absorption Color"))
+    b.link(b.math("DIVIDE", 1.0, gi("Absorption Distance"), 0, 450), inp(volume, "Density"))
+    b.link(volume.outputs[0], go("Volume"))
     group[_TAG] = _VERSION
 
 
@@ -336,14 +255,14 @@ def _build_material(mat, group):
         convert_from="WORLD",
         convert_to="OBJECT",
     )
-    b.link(geo.outputs["Normal"], to_object.inputs[0])
+    b.link(out(geo, "Normal"), to_object.inputs[0])
     length = b.node("ShaderNodeVectorMath", -1100, 100, operation="LENGTH")
-    b.link(normal.outputs["Vector"], length.inputs[0])
-    has_normal = b.math("GREATER_THAN", length.outputs["Value"], 0.5, -950, 100)
+    b.link(out(normal, "Vector"), length.inputs[0])
+    has_normal = b.math("GREATER_THAN", out(length, "Value"), 0.5, -950, 100)
     pick = b.node("ShaderNodeMix", -800, 200, data_type="VECTOR")
-    b.link(has_normal, socket_by_id(pick.inputs, "Factor_Float"))
-    b.link(to_object.outputs[0], socket_by_id(pick.inputs, "A_Vector"))
-    b.link(normal.outputs["Vector"], socket_by_id(pick.inputs, "B_Vector"))
+    b.link(has_normal, inp(pick, "Factor_Float"))
+    b.link(to_object.outputs[0], inp(pick, "A_Vector"))
+    b.link(out(normal, "Vector"), inp(pick, "B_Vector"))
     to_world = b.node(
         "ShaderNodeVectorTransform",
         -650,
@@ -352,39 +271,41 @@ def _build_material(mat, group):
         convert_from="OBJECT",
         convert_to="WORLD",
     )
-    b.link(socket_by_id(pick.outputs, "Result_Vector"), to_world.inputs[0])
+    b.link(out(pick, "Result_Vector"), to_world.inputs[0])
     foam = b.node(
         "ShaderNodeAttribute", -900, -150, attribute_name=FOAM_ATTRIBUTE, attribute_type="GEOMETRY"
     )
     node = b.node("ShaderNodeGroup", -400, 0, node_tree=group, name=GROUP_NAME)
-    b.link(to_world.outputs[0], node.inputs["Normal"])
-    b.link(foam.outputs["Factor"], node.inputs["Foam"])
+    b.link(to_world.outputs[0], group_input(node, "Normal"))
+    b.link(out(foam, "Fac"), group_input(node, "Foam"))
     cycles = b.node("ShaderNodeOutputMaterial", 0, 150, target="CYCLES", name="Output Cycles")
-    b.link(node.outputs["Surface"], cycles.inputs["Surface"])
-    b.link(node.outputs["Volume"], cycles.inputs["Volume"])
+    b.link(group_output(node, "Surface"), inp(cycles, "Surface"))
+    b.link(group_output(node, "Volume"), inp(cycles, "Volume"))
     eevee = b.node("ShaderNodeOutputMaterial", 0, -150, target="EEVEE", name="Output EEVEE")
-    b.link(node.outputs["Surface EEVEE"], eevee.inputs["Surface"])
+    b.link(group_output(node, "Surface EEVEE"), inp(eevee, "Surface"))
     mat[_TAG] = _VERSION
 
 
 def _apply_settings(mat, settings):
     """Copy the object's shading settings (or the defaults when None) onto the group node."""
-    inputs = mat.node_tree.nodes[GROUP_NAME].inputs
+    node = mat.node_tree.nodes[GROUP_NAME]
     defaults = {name: default for name, _, default, *_ in _INPUTS}
 
     def get(attr, fallback):
         return getattr(settings, attr, fallback) if settings is not None else fallback
 
     color = tuple(get("water_color", defaults["Water Color"][:3]))[:3]
-    inputs["Water Color"].default_value = (*color, 1.0)
-    inputs["Roughness"].default_value = get("roughness", defaults["Roughness"])
-    inputs["Schlick"].default_value = 1.0 if get("fresnel_mode", "BLENDER") == "SCHLICK" else 0.0
-    inputs["Absorption Distance"].default_value = get(
+    group_input(node, "Water Color").default_value = (*color, 1.0)
+    group_input(node, "Roughness").default_value = get("roughness", defaults["Roughness"])
+    group_input(node, "Schlick").default_value = (
+        1.0 if get("fresnel_mode", "BLENDER") == "SCHLICK" else 0.0
+    )
+    group_input(node, "Absorption Distance").default_value = get(
         "absorption_distance", defaults["Absorption Distance"]
     )
     depth = get("floor_depth", defaults["Depth"]) if get("add_floor", False) else defaults["Depth"]
-    inputs["Depth"].default_value = depth
-    inputs["Foam Strength"].default_value = 1.0 if get("foam_enabled", True) else 0.0
+    group_input(node, "Depth").default_value = depth
+    group_input(node, "Foam Strength").default_value = 1.0 if get("foam_enabled", True) else 0.0
 
 
 def is_water_material(mat):
@@ -418,7 +339,4 @@ def ensure_water_material(settings=None):
     # casts none (floor.ensure_floor), without one its waves shade only themselves.
     mat.use_transparent_shadow = False
     _apply_settings(mat, settings)
-    from . import osl  # osl builds on this module's helpers
-
-    osl.apply(mat, settings, bpy.context.scene)
     return mat

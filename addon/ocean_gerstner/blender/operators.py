@@ -3,8 +3,9 @@
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
-from . import floor, material, presets_io, scene_setup, updater
-from .properties import OceanSettings, active_ocean, ocean_params
+from . import floor, material, presets_io, scene_setup, shading, updater
+from .oceans import active_ocean
+from .properties import OceanSettings
 
 # Operator arguments that override the preset's value of the same setting when given.
 _OVERRIDES = (
@@ -94,8 +95,7 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
         for name in _OVERRIDES:
             if self.properties.is_property_set(name):
                 values[name] = presets_io.check_value(name, getattr(self, name), where)
-        for render in (False, True):
-            ocean_params(values, render=render)
+        presets_io.validate(values)
         return values
 
     def execute(self, context):
@@ -152,7 +152,8 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
             horizon = scene_setup.add_horizon(obj, collection, mat)
             created += [horizon.data, horizon]
         scene.render.use_lock_interface = True  # renders read the mesh the handler writes
-        sea_floor = floor.ensure_floor(obj, collection)
+        shading.ensure(obj, scene, collection)
+        sea_floor = floor.find_floor(obj)
         if sea_floor is not None:
             created += [
                 sea_floor.data.materials[0],
@@ -200,14 +201,20 @@ class OCEAN_GERSTNER_OT_apply_preset(bpy.types.Operator):
 
     def execute(self, context):
         obj = active_ocean(context)
+        settings = obj.ocean_gerstner
+        before, preset_before = presets_io.settings_values(settings), settings.preset
         try:
-            presets_io.apply(obj.ocean_gerstner, self.preset)
+            presets_io.apply(settings, self.preset)
         except ValueError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        material.ensure_water_material(obj.ocean_gerstner)
-        if obj.users_collection:
-            floor.ensure_floor(obj, obj.users_collection[0])
+        try:
+            shading.ensure(obj, context.scene)
+        except Exception as exc:  # whatever failed, the ocean keeps the settings it had
+            presets_io.apply_values(settings, before)
+            settings.preset = preset_before
+            self.report({"ERROR"}, f"could not apply preset {self.preset}: {exc}")
+            return {"CANCELLED"}
         updater.update_object(obj, context.scene, force=True)
         self.report({"INFO"}, f"applied preset {self.preset} to {obj.name}")
         return {"FINISHED"}

@@ -20,7 +20,8 @@ import bpy
 import numpy as np
 
 from ..core import WaveSet, phase
-from .material import GROUP_NAME, NodeBuilder
+from .material import GROUP_NAME
+from .nodes import NodeBuilder, group_input, group_output, inp, link_once, linked_source, out
 
 SHADERS = ("gerstner_displacement", "water_bsdf", "caustic_foam")
 MAX_WAVES = 32  # OCEAN_MAX_WAVES in gerstner_displacement.osl
@@ -163,24 +164,13 @@ def set_waves(node, waves, t):
         "phase": phase.wrapped(waves.phase - waves.omega * float(t)),
         "steepness": waves.steepness,
     }
-    inputs = node.inputs
+    inputs = {s.identifier: s for s in node.inputs}  # ~200 sockets: index them once
     inputs["Count"].default_value = len(waves)
     inputs["Time"].default_value = 0.0
     for i in range(MAX_WAVES):
         for field in _WAVE_FIELDS:
             value = float(columns[field][i]) if i < len(waves) else 0.0
             inputs[f"{field}_{i}"].default_value = value
-
-
-def _source_of(node, socket_name):
-    """The output socket linked into `node.inputs[socket_name]`, or None."""
-    links = node.inputs[socket_name].links
-    return links[0].from_socket if links else None
-
-
-def _link(tree, out, inp):
-    if not any(link.from_socket == out for link in inp.links):
-        tree.links.new(out, inp)
 
 
 def apply(material, settings=None, scene=None):
@@ -199,30 +189,33 @@ def apply(material, settings=None, scene=None):
         )
     use = bool(getattr(settings, "use_osl", False)) and scene is not None and available(scene)
     if not use:
-        _link(tree, group_node.outputs["Surface"], output.inputs["Surface"])
+        link_once(tree, group_output(group_node, "Surface"), inp(output, "Surface"))
         remove_displacement(material)
         return False
 
     bsdf = ensure_script_node(tree, "water_bsdf", -150, 450)
     pattern = ensure_script_node(tree, "caustic_foam", -400, 650)
+
     # The group node's inputs carry the material's values (set by material._apply_settings)
     # and its links the engine's normal and foam attributes: reuse both, copy nothing twice.
-    gi = group_node.inputs
-    normal, foam = _source_of(group_node, "Normal"), _source_of(group_node, "Foam")
+    def gi(name):
+        return group_input(group_node, name)
+
+    normal, foam = linked_source(gi("Normal")), linked_source(gi("Foam"))
     if normal is not None:
-        _link(tree, normal, bsdf.inputs["Normal"])
+        link_once(tree, normal, inp(bsdf, "Normal"))
     if foam is not None:
-        _link(tree, foam, pattern.inputs["Foam"])
-    pattern.inputs["FoamStrength"].default_value = gi["Foam Strength"].default_value
-    pattern.inputs["FoamScale"].default_value = gi["Foam Scale"].default_value
-    pattern.inputs["FoamBreakup"].default_value = gi["Foam Breakup"].default_value
-    _link(tree, pattern.outputs["FoamMask"], bsdf.inputs["Foam"])
-    bsdf.inputs["Roughness"].default_value = gi["Roughness"].default_value
-    bsdf.inputs["IOR"].default_value = gi["IOR"].default_value
-    bsdf.inputs["FoamColor"].default_value = gi["Foam Color"].default_value
+        link_once(tree, foam, inp(pattern, "Foam"))
+    inp(pattern, "FoamStrength").default_value = gi("Foam Strength").default_value
+    inp(pattern, "FoamScale").default_value = gi("Foam Scale").default_value
+    inp(pattern, "FoamBreakup").default_value = gi("Foam Breakup").default_value
+    link_once(tree, out(pattern, "FoamMask"), inp(bsdf, "Foam"))
+    inp(bsdf, "Roughness").default_value = gi("Roughness").default_value
+    inp(bsdf, "IOR").default_value = gi("IOR").default_value
+    inp(bsdf, "FoamColor").default_value = gi("Foam Color").default_value
     # The group's Cycles volume gives the body colour: leave the refraction untinted.
-    bsdf.inputs["WaterColor"].default_value = (1.0, 1.0, 1.0, 1.0)
-    _link(tree, bsdf.outputs["BSDF"], output.inputs["Surface"])
+    inp(bsdf, "WaterColor").default_value = (1.0, 1.0, 1.0, 1.0)
+    link_once(tree, out(bsdf, "BSDF"), inp(output, "Surface"))
     return True
 
 
@@ -233,7 +226,7 @@ def apply_displacement(material, waves, t, method="DISPLACEMENT"):
     tree = material.node_tree
     node = ensure_script_node(tree, "gerstner_displacement", -150, 900)
     set_waves(node, waves, t)
-    _link(tree, node.outputs["Displacement"], tree.get_output_node("CYCLES").inputs["Displacement"])
+    link_once(tree, out(node, "Displacement"), inp(tree.get_output_node("CYCLES"), "Displacement"))
     if _DISPLACEMENT_TAG not in material:
         material[_DISPLACEMENT_TAG] = material.displacement_method
     material.displacement_method = method
@@ -249,7 +242,7 @@ def remove_displacement(material):
     """Unlink the OSL displacement and restore the displacement method it replaced."""
     node = displacement_node(material)
     if node is not None:
-        for link in list(node.outputs["Displacement"].links):
+        for link in list(out(node, "Displacement").links):
             material.node_tree.links.remove(link)
     if _DISPLACEMENT_TAG in material:
         material.displacement_method = material[_DISPLACEMENT_TAG]
@@ -261,8 +254,8 @@ def set_time(material, t, waves=None):
     when `waves` is given, the displacement phases at time t (s)."""
     pattern = material.node_tree.nodes.get(NODE_NAMES["caustic_foam"])
     if pattern is not None:
-        loop = pattern.inputs["LoopTime"].default_value
-        pattern.inputs["Time"].default_value = float(np.remainder(float(t), loop))
+        loop = inp(pattern, "LoopTime").default_value
+        inp(pattern, "Time").default_value = float(np.remainder(float(t), loop))
     node = displacement_node(material)
     if waves is not None and node is not None:
         set_waves(node, waves, t)

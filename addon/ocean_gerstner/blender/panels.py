@@ -2,8 +2,9 @@
 
 import bpy
 
-from . import detail, presets_io
-from .properties import active_ocean, settings_values
+from .. import translate
+from . import presets_io
+from .oceans import active_ocean
 
 
 class OCEAN_GERSTNER_MT_presets(bpy.types.Menu):
@@ -38,8 +39,9 @@ class _Main:
             box.label(text=s.last_error, icon="ERROR")
         layout.menu(OCEAN_GERSTNER_MT_presets.bl_idname, text=s.preset or "Presets", icon="PRESET")
         layout.prop(s, "model")
+        reads = translate.model_of(s).settings
         col = layout.column()
-        col.enabled = s.model != "SEED_REPORT"  # the report's waves are fixed constants
+        col.enabled = "spectrum" in reads  # the report's waves are fixed constants
         col.prop(s, "spectrum")
         col.prop(s, "wind_speed")
         col.prop(s, "wind_direction")
@@ -54,24 +56,23 @@ class _Main:
         col.prop(s, "spreading")
         col.prop(s, "swell")
         col.prop(s, "seed")
-        if s.model == "FFT":
-            col.prop(s, "choppiness")
-            col.prop(s, "tile_size")
-        if s.model != "SEED_REPORT":
+        for name in ("choppiness", "tile_size"):
+            if name in reads:
+                col.prop(s, name)
+        if "tolerance" in reads:
             row = col.row(heading="Auto Detail")
             row.prop(s, "use_tolerance", text="")
             sub = row.row()
             sub.enabled = s.use_tolerance
             sub.prop(s, "tolerance", text="")
-        if s.model == "FFT":
-            sub = col.column()
-            sub.enabled = not s.use_tolerance
+        sub = col.column()
+        sub.enabled = not s.use_tolerance  # Auto Detail chooses these
+        if "resolution" in reads:
             sub.prop(s, "resolution", text="Resolution Viewport")
             sub.prop(s, "render_resolution", text="Render")
-        elif s.model == "GERSTNER":
-            sub = col.column()
-            sub.enabled = not s.use_tolerance
+        if "wave_count" in reads:
             sub.prop(s, "wave_count")
+        if "steepness" in reads:
             col.prop(s, "steepness")
         _draw_detail(col, s)
         col = layout.column(align=True)
@@ -85,21 +86,14 @@ class _Main:
 
 def _draw_detail(layout, settings):
     """What the engine evaluates after level of detail, for viewport and render."""
-    if settings.model == "SEED_REPORT":
-        return
-    values = settings_values(settings)
+    model = translate.model_of(settings)
     for render, label in ((False, "Viewport"), (True, "Render")):
         try:
-            d = detail.engine_detail(values, render)
+            text = model.describe(translate.engine_detail(settings, render))
         except ValueError:
             return  # the error box above says why
-        if settings.model == "FFT":
-            n = d.params.resolution
-            note = " (mesh limit)" if d.limited_by_mesh else ""
-            text = f"{label}: FFT {n}², {d.params.tile_size / n:.3g} m cells{note}"
-        else:
-            text = f"{label}: {d.wave_count} waves ≥ {d.min_wavelength:.3g} m"
-        layout.label(text=text, icon="INFO")
+        if text:
+            layout.label(text=f"{label}: {text}", icon="INFO")
 
 
 class _Foam:
@@ -121,7 +115,7 @@ class _Foam:
         layout.prop(s, "foam_threshold")
         layout.prop(s, "foam_decay_time")
         col = layout.column()
-        col.enabled = s.model == "FFT"
+        col.enabled = translate.model_of(s).tiled  # the tile's foam is what the image holds
         col.prop(s, "foam_image")
 
 

@@ -10,10 +10,13 @@ import json
 import os
 import pathlib
 import tempfile
+import types
 
 import bpy
 
-from .properties import PRESET_FIELDS, OceanSettings, ocean_params, settings_values
+from .. import translate
+from . import runtime
+from .properties import PRESET_FIELDS, OceanSettings
 
 SHIPPED_DIR = pathlib.Path(__file__).resolve().parent.parent / "presets"
 FORMAT_KEYS = {"name", "description", "settings"}
@@ -111,12 +114,30 @@ def load(path, base_values=None):
     values = dict(base_values if base_values is not None else default_values())
     for name, value in data["settings"].items():
         values[name] = check_value(name, value, where)
-    for render in (False, True):
-        try:
-            ocean_params(values, render=render)
-        except ValueError as exc:
-            raise PresetError(f"{where}: {exc}") from exc
+    try:
+        validate(values)
+    except ValueError as exc:
+        raise PresetError(f"{where}: {exc}") from exc
     return values
+
+
+def validate(values):
+    """ValueError (the core's, naming the field) unless the settings `values` make a valid
+    ocean for the viewport and the render."""
+    namespace = types.SimpleNamespace(**values)
+    translate.model_of(namespace)
+    for render in (False, True):
+        translate.ocean_params(namespace, render=render)
+
+
+def settings_values(settings):
+    """The preset fields of `settings` as plain Python values (vectors as lists)."""
+    out = {}
+    for name in PRESET_FIELDS:
+        value = getattr(settings, name)
+        is_vector = hasattr(value, "__len__") and not isinstance(value, str)
+        out[name] = list(value) if is_vector else value
+    return out
 
 
 def describe(path):
@@ -139,9 +160,7 @@ def _default(prop):
 
 def apply_values(settings, values):
     """Set every preset field of `settings` (already validated values); one update at the end."""
-    from . import updater
-
-    with updater.suspended():
+    with runtime.suspended():
         for name in PRESET_FIELDS:
             if name in values:
                 setattr(settings, name, values[name])

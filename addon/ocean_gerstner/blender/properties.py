@@ -1,10 +1,10 @@
-"""The per-object settings `obj.ocean_gerstner`, and their translation to the core's parameters.
+"""The per-object settings `obj.ocean_gerstner`: the schema and thin update callbacks only.
 
-Every property a preset may set is listed in PRESET_FIELDS; the translation to OceanParams
-works on a plain mapping so that presets can be validated before anything is changed.
+Limits and defaults of every setting the engine also validates come from core.ranges, so the
+properties cannot accept what the core refuses (or refuse what it accepts). Their translation
+into the engine's parameters is `translate`; the model list is core.models' registry.
 """
 
-import functools
 import math
 
 import bpy
@@ -17,17 +17,11 @@ from bpy.props import (
     StringProperty,
 )
 
-from ..core import OceanParams
+from ..core import models
+from ..core.ranges import RANGES
+from . import shading, updater
 
-MODELS = (
-    ("FFT", "FFT", "Tessendorf FFT tile sampled at the vertices, tiling across large planes"),
-    ("GERSTNER", "Gerstner", "A sum of Gerstner waves drawn from the spectrum"),
-    (
-        "SEED_REPORT",
-        "Seed report",
-        "The report's four-wave Gerstner set with its printed formulas (eq. 2.2.2-2.2.5)",
-    ),
-)
+MODELS = tuple((cls.name, cls.label, cls.description) for cls in models.REGISTRY.values())
 SPECTRA = (
     ("phillips", "Phillips", "Tessendorf's Phillips spectrum"),
     ("pierson_moskowitz", "Pierson-Moskowitz", "Fully developed sea (fetch is ignored)"),
@@ -48,23 +42,29 @@ FRESNEL_MODES = (
 )
 
 
-def _shading_changed(self, context):
-    """Shading edits go to the shared water material (rebuilt idempotently) and the floor."""
-    from . import floor, material, updater
-
-    if self.is_ocean:
-        material.ensure_water_material(self)
-        obj = self.id_data
-        if obj.users_collection:
-            floor.ensure_floor(obj, obj.users_collection[0])
-        updater.settings_changed(obj, context.scene if context else None)
-
-
 def _changed(self, context):
     """Re-evaluate the edited ocean now; errors land in `last_error` (never raise here)."""
-    from . import updater
-
     updater.settings_changed(self.id_data, context.scene if context else None)
+
+
+def _shading_changed(self, context):
+    """Shading edits go to the ocean's water material and floor, then to its geometry."""
+    if self.is_ocean:
+        shading.ensure(self.id_data, context.scene if context else None)
+        _changed(self, context)
+
+
+def _limits(key, kind=float, update=_changed, **props):
+    """Property keywords with the range table's hard limits, slider span and default."""
+    r = RANGES[key]
+    out = {"default": r.default, "min": kind(r.low), "update": update, **props}
+    if r.high != math.inf:
+        out["max"] = kind(r.high)
+    if r.soft_low is not None:
+        out["soft_min"] = kind(r.soft_low)
+    if r.soft_high is not None:
+        out["soft_max"] = kind(r.soft_high)
+    return out
 
 
 class OceanSettings(bpy.types.PropertyGroup):
@@ -72,36 +72,25 @@ class OceanSettings(bpy.types.PropertyGroup):
     last_error: StringProperty(name="Last Error", default="", options={"SKIP_SAVE"})
     preset: StringProperty(name="Preset", default="", description="Last applied preset")
 
-    model: EnumProperty(name="Model", items=MODELS, default="FFT", update=_changed)
+    model: EnumProperty(name="Model", items=MODELS, default=models.DEFAULT, update=_changed)
     spectrum: EnumProperty(name="Spectrum", items=SPECTRA, default="jonswap", update=_changed)
     wind_speed: FloatProperty(
         name="Wind Speed",
         description="Wind speed U10, 10 m above the sea (m/s)",
-        default=10.0,
-        min=0.0,
-        max=60.0,
-        soft_max=35.0,
         unit="VELOCITY",
-        update=_changed,
+        **_limits("wind_speed"),
     )
     wind_direction: FloatProperty(
         name="Wind Direction",
         description="Direction the wind blows towards, counter-clockwise from +X (angle)",
-        default=0.0,
-        min=-2.0 * math.pi,
-        max=2.0 * math.pi,
         subtype="ANGLE",
-        update=_changed,
+        **_limits("wind_direction"),
     )
     fetch: FloatProperty(
         name="Fetch",
         description="Distance over which the wind has blown (m); JONSWAP and TMA",
-        default=100e3,
-        min=1.0,
-        max=1e7,
-        soft_max=1e6,
         unit="LENGTH",
-        update=_changed,
+        **_limits("fetch"),
     )
     use_finite_depth: BoolProperty(
         name="Finite Depth",
@@ -112,11 +101,8 @@ class OceanSettings(bpy.types.PropertyGroup):
     depth: FloatProperty(
         name="Depth",
         description="Water depth (m), used when Finite Depth is on",
-        default=20.0,
-        min=0.1,
-        max=1e4,
         unit="LENGTH",
-        update=_changed,
+        **_limits("depth"),
     )
     spreading: EnumProperty(
         name="Spreading", items=SPREADINGS, default="hasselmann", update=_changed
@@ -124,20 +110,14 @@ class OceanSettings(bpy.types.PropertyGroup):
     swell: FloatProperty(
         name="Swell",
         description="Swell amount (0 = wind sea only, 1 = long-crested swell)",
-        default=0.0,
-        min=0.0,
-        max=1.0,
         subtype="FACTOR",
-        update=_changed,
+        **_limits("swell"),
     )
     tile_size: FloatProperty(
         name="Tile Size",
         description="Side of the periodic FFT tile (m)",
-        default=200.0,
-        min=1.0,
-        max=1e4,
         unit="LENGTH",
-        update=_changed,
+        **_limits("tile_size"),
     )
     resolution: EnumProperty(
         name="Viewport Resolution",
@@ -149,25 +129,19 @@ class OceanSettings(bpy.types.PropertyGroup):
     render_resolution: EnumProperty(
         name="Render Resolution",
         items=FFT_RESOLUTIONS,
-        default="256",
+        default=str(RANGES["resolution"].default),
         description="FFT samples per tile side when rendering",
         update=_changed,
     )
     choppiness: FloatProperty(
         name="Choppiness",
         description="Scale λ of the horizontal (choppy) displacement",
-        default=1.0,
-        min=0.0,
-        max=4.0,
-        update=_changed,
+        **_limits("choppiness"),
     )
     seed: IntProperty(
         name="Seed",
         description="Random seed of the wave phases and amplitudes",
-        default=0,
-        min=0,
-        max=2**31 - 1,
-        update=_changed,
+        **_limits("seed", int),
     )
 
     use_tolerance: BoolProperty(
@@ -181,29 +155,20 @@ class OceanSettings(bpy.types.PropertyGroup):
         name="Tolerance",
         description="Error budget of Auto Detail: RMS height of the waves left out, as a "
         "fraction of the significant wave height Hs",
-        default=0.01,
-        min=0.001,
-        max=0.5,
         step=0.1,
         precision=3,
-        update=_changed,
+        **_limits("tolerance"),
     )
     wave_count: IntProperty(
         name="Wave Count",
         description="Number of Gerstner waves drawn from the spectrum",
-        default=64,
-        min=1,
-        max=1024,
-        update=_changed,
+        **_limits("wave_count", int),
     )
     steepness: FloatProperty(
         name="Steepness",
         description="Global Gerstner steepness Q (0 = sine waves, 1 = cusps)",
-        default=0.6,
-        min=0.0,
-        max=1.0,
         subtype="FACTOR",
-        update=_changed,
+        **_limits("steepness"),
     )
 
     size: FloatProperty(
@@ -258,19 +223,13 @@ class OceanSettings(bpy.types.PropertyGroup):
     foam_threshold: FloatProperty(
         name="Threshold",
         description="Jacobian below which foam forms (1 = flat sea)",
-        default=0.87,
-        min=-1.0,
-        max=2.0,
-        update=_changed,
+        **_limits("foam_threshold"),
     )
     foam_decay_time: FloatProperty(
         name="Decay Time",
         description="Time foam takes to fade to 1/e (s)",
-        default=2.0,
-        min=0.0,
-        max=60.0,
         unit="TIME_ABSOLUTE",
-        update=_changed,
+        **_limits("foam_decay_time"),
     )
     foam_image: BoolProperty(
         name="Tile Foam Image",
@@ -285,19 +244,13 @@ class OceanSettings(bpy.types.PropertyGroup):
         description="Body colour of deep water (linear RGB)",
         subtype="COLOR",
         size=3,
-        default=(0.02, 0.12, 0.16),
-        min=0.0,
-        max=1.0,
-        update=_shading_changed,
+        **_limits("water_color", update=_shading_changed),
     )
     roughness: FloatProperty(
         name="Roughness",
         description="GGX roughness of the surface (0 = mirror)",
-        default=0.05,
-        min=0.0,
-        max=1.0,
         subtype="FACTOR",
-        update=_shading_changed,
+        **_limits("roughness", update=_shading_changed),
     )
     fresnel_mode: EnumProperty(
         name="Fresnel", items=FRESNEL_MODES, default="BLENDER", update=_shading_changed
@@ -305,11 +258,8 @@ class OceanSettings(bpy.types.PropertyGroup):
     absorption_distance: FloatProperty(
         name="Absorption Distance",
         description="Depth at which light falls to 1/e (m)",
-        default=8.0,
-        min=0.01,
-        max=1000.0,
         unit="LENGTH",
-        update=_shading_changed,
+        **_limits("absorption_distance", update=_shading_changed),
     )
     use_osl: BoolProperty(
         name="Use OSL",
@@ -326,11 +276,8 @@ class OceanSettings(bpy.types.PropertyGroup):
     floor_depth: FloatProperty(
         name="Floor Depth",
         description="Depth of the sea floor below the mean surface (m)",
-        default=3.0,
-        min=0.01,
-        max=1000.0,
         unit="LENGTH",
-        update=_shading_changed,
+        **_limits("floor_depth", update=_shading_changed),
     )
     caustics_enabled: BoolProperty(
         name="Caustics",
@@ -346,74 +293,6 @@ PRESET_FIELDS = tuple(
     for name in OceanSettings.__annotations__
     if name not in {"is_ocean", "last_error", "preset"}
 )
-
-
-def settings_values(settings):
-    """The preset fields of `settings` as plain Python values (vectors as lists)."""
-    out = {}
-    for name in PRESET_FIELDS:
-        value = getattr(settings, name)
-        is_vector = hasattr(value, "__len__") and not isinstance(value, str)
-        out[name] = list(value) if is_vector else value
-    return out
-
-
-def ocean_params(values, render=False):
-    """OceanParams from preset-field values; raises the core's ValueError on bad values."""
-    return _params(
-        values["spectrum"],
-        float(values["wind_speed"]),
-        float(values["wind_direction"]),
-        float(values["fetch"]),
-        float(values["depth"]) if values["use_finite_depth"] else math.inf,
-        values["spreading"],
-        float(values["swell"]),
-        float(values["tile_size"]),
-        int(values["render_resolution" if render else "resolution"]),
-        float(values["choppiness"]),
-        int(values["seed"]),
-    )
-
-
-@functools.lru_cache(maxsize=32)  # frames rebuild the same parameters: validate them once
-def _params(
-    spectrum,
-    wind_speed,
-    wind_direction,
-    fetch,
-    depth,
-    spreading,
-    swell,
-    tile_size,
-    resolution,
-    choppiness,
-    seed,
-):
-    return OceanParams(
-        spectrum=spectrum,
-        wind_speed=wind_speed,
-        wind_direction=wind_direction,
-        fetch=fetch,
-        depth=depth,
-        spreading=spreading,
-        swell=swell,
-        tile_size=tile_size,
-        resolution=resolution,
-        choppiness=choppiness,
-        seed=seed,
-    )
-
-
-def active_ocean(context):
-    """The active object if it is an ocean of this add-on, else None."""
-    obj = context.object
-    return obj if obj is not None and obj.type == "MESH" and obj.ocean_gerstner.is_ocean else None
-
-
-def scene_time(scene, settings):
-    """Ocean time in seconds at the scene's current (sub)frame."""
-    fps = scene.render.fps / scene.render.fps_base
-    return scene.frame_current_final / fps * settings.time_speed + settings.time_offset
 
 
 def register():

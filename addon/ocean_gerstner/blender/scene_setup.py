@@ -5,21 +5,11 @@ import math
 import bpy
 from mathutils import Euler, Vector
 
-SUN_ELEVATION = math.radians(22.0)
-SUN_AZIMUTH = math.radians(60.0)  # direction towards the sun, counter-clockwise from +X
+from . import sun
+from .nodes import inp, out
+
 HORIZON_TAG = "ocean_gerstner_horizon"
 HORIZON_SCALE = 60.0  # the far sea reaches this many plane sizes: past any camera's horizon
-
-
-def sun_direction(elevation=SUN_ELEVATION, azimuth=SUN_AZIMUTH):
-    """Unit vector from the scene towards the sun."""
-    return Vector(
-        (
-            math.cos(elevation) * math.cos(azimuth),
-            math.cos(elevation) * math.sin(azimuth),
-            math.sin(elevation),
-        )
-    )
 
 
 def add_camera(scene, collection, size, height):
@@ -36,15 +26,16 @@ def add_camera(scene, collection, size, height):
 
 
 def add_sun(collection, strength=4.0):
-    """A sun lamp shining from sun_direction()."""
+    """A sun lamp shining from sun.direction()."""
     light = bpy.data.lights.new("Ocean Sun", "SUN")
     light.energy = strength
     light.angle = math.radians(0.53)
-    sun = bpy.data.objects.new("Ocean Sun", light)
+    lamp = bpy.data.objects.new("Ocean Sun", light)
     # A sun lamp shines along its local -Z: rotate +Z onto the direction towards the sun.
-    sun.rotation_euler = Vector((0.0, 0.0, 1.0)).rotation_difference(sun_direction()).to_euler()
-    collection.objects.link(sun)
-    return sun
+    towards = Vector(sun.direction())
+    lamp.rotation_euler = Vector((0.0, 0.0, 1.0)).rotation_difference(towards).to_euler()
+    collection.objects.link(lamp)
+    return lamp
 
 
 def add_sky(scene, strength=0.15):
@@ -62,15 +53,15 @@ def add_sky(scene, strength=0.15):
             break
     if hasattr(sky, "sun_elevation"):
         sky.sun_disc = False
-        sky.sun_elevation = SUN_ELEVATION
+        sky.sun_elevation = sun.ELEVATION
         # The sky measures the sun's rotation clockwise from +Y (checked by rendering: with
         # rotation 30° the sky is brightest at azimuth 60°).
-        sky.sun_rotation = math.radians(90.0) - SUN_AZIMUTH
+        sky.sun_rotation = math.radians(90.0) - sun.AZIMUTH
     background = tree.nodes.new("ShaderNodeBackground")
-    background.inputs["Strength"].default_value = strength
-    out = tree.nodes.new("ShaderNodeOutputWorld")
-    tree.links.new(sky.outputs["Color"], background.inputs["Color"])
-    tree.links.new(background.outputs["Background"], out.inputs["Surface"])
+    inp(background, "Strength").default_value = strength
+    output = tree.nodes.new("ShaderNodeOutputWorld")
+    tree.links.new(out(sky, "Color"), inp(background, "Color"))
+    tree.links.new(out(background, "Background"), inp(output, "Surface"))
     # The disc is off, so the sky is smooth: a small importance map samples it well and saves
     # most of the per-render world preparation (1 s at the default size on 2 cores).
     world.cycles.sampling_method = "MANUAL"

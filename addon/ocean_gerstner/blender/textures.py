@@ -29,12 +29,6 @@ def write_image(name, values):
     return image
 
 
-def light_direction(sun_object):
-    """Unit vector towards the light of a Sun lamp object (its local +z in world space)."""
-    z = sun_object.matrix_world.to_3x3().col[2]
-    return np.array(z.normalized(), dtype=np.float64)
-
-
 def foam_image_name(ocean_obj):
     return f"{ocean_obj.name} Foam"
 

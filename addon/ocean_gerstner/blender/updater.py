@@ -8,36 +8,15 @@ which frames came before, so any frame can be rendered alone.
 import bpy
 import numpy as np
 
-from . import floor, material, osl, textures
+from .. import translate
+from . import floor, material, osl, runtime, sun, textures
 from . import mesh as ocean_mesh
-from .detail import engine_detail
-from .engines import EngineCache
-from .properties import scene_time, settings_values
-
-_engines = EngineCache()
-_samplers = {}  # mesh session_uid -> {"key", "sampler", "rest", "foam" (FoamHistory)}
-_written = {}  # mesh session_uid -> state of its last write (skip when unchanged)
-_state = {"rendering": False, "suspended": False}
+from .oceans import ocean_objects
 
 
 def rendering():
     """True between render_init and render_complete/cancel: use the render resolutions."""
-    return _state["rendering"]
-
-
-class suspended:
-    """Context manager: settings edits inside do not trigger updates (batch edits)."""
-
-    def __enter__(self):
-        self._was = _state["suspended"]
-        _state["suspended"] = True
-
-    def __exit__(self, *exc):
-        _state["suspended"] = self._was
-
-
-def ocean_objects(scene):
-    return [o for o in scene.objects if o.type == "MESH" and o.ocean_gerstner.is_ocean]
+    return runtime.flags.rendering
 
 
 def _set_error(settings, message):
@@ -62,59 +41,48 @@ def update_object(obj, scene, force=False, raise_errors=False):
     return written
 
 
+def scene_time(scene, settings):
+    """Ocean time in seconds at the scene's current (sub)frame."""
+    fps = scene.render.fps / scene.render.fps_base
+    return translate.ocean_time(scene.frame_current_final, fps, settings)
+
+
 def _update(obj, scene, force):
-    settings = obj.ocean_gerstner
+    s = obj.ocean_gerstner
     render = rendering()
-    values = settings_values(settings)
-    n = values["render_vertex_resolution" if render else "vertex_resolution"]
-    size = values["size"]
-    engine_key, engine = _engines.get(
-        values["model"], engine_detail(values, render), values["steepness"]
-    )
-    t = scene_time(scene, settings)
+    n = translate.vertex_count(s, render)
+    size = s.size
+    model = translate.model_of(s)
+    state = runtime.of(obj.data)  # this ocean's engines, prepared points and last write
+    engine_key, engine = state.engine(model, translate.engine_detail(s, render), s.steepness)
+    t = scene_time(scene, s)
     data = obj.data
-    uid = data.session_uid
-    foam_cfg = (
-        (values["foam_threshold"], values["foam_decay_time"]) if values["foam_enabled"] else None
-    )
+    foam_cfg = translate.foam_settings(s)
     caustics = floor.caustics_wanted(obj, render)
     # What the images depend on beyond (engine, t): the floor's depth and the sun's direction.
-    sun = floor.scene_sun(scene) if caustics else None
-    caustic_cfg = (values["floor_depth"], tuple(sun)) if caustics else None
-    foam_image = values["foam_image"] and foam_cfg is not None and values["model"] == "FFT"
-    state = (engine_key, t, size, n, foam_cfg, caustic_cfg, foam_image)
+    sun_dir = sun.scene_sun(scene) if caustics else None
+    caustic_cfg = (s.floor_depth, tuple(sun_dir)) if caustics else None
+    foam_image = s.foam_image and foam_cfg is not None and model.tiled
+    written = (engine_key, t, size, n, foam_cfg, caustic_cfg, foam_image)
     grid_changed = ocean_mesh.ensure_grid(data, size, n)
-    if not (force or grid_changed) and _written.get(uid) == state:
+    if not (force or grid_changed) and state.written == written:
         return False
+    prepared_key = (size, n, engine_key, foam_cfg)
+    if grid_changed or state.prepared_key != prepared_key:
+        state.prepare(prepared_key, engine, ocean_mesh.rest_xy(size, n), foam_cfg)
 
-    cached = _samplers.get(uid)
-    if grid_changed or cached is None or cached["key"] != (size, n, engine_key, foam_cfg):
-        rest = ocean_mesh.rest_xy(size, n)
-        sampler = engine.sampler(rest)
-        history = None if foam_cfg is None else engine.foam_history(sampler, *foam_cfg)
-        rest_xyz = np.zeros((len(rest), 3), dtype=np.float32)
-        rest_xyz[:, :2] = rest
-        cached = {
-            "key": (size, n, engine_key, foam_cfg),
-            "sampler": sampler,
-            "rest": rest_xyz,
-            "foam": history,
-            "no_foam": np.zeros(len(rest), np.float32),
-        }
-        _samplers[uid] = cached
-
-    result = engine.evaluate(cached["sampler"], t, cached["foam"], jacobian=caustics)
+    result = engine.evaluate(state.prepared, t, state.foam, jacobian=caustics)
     if caustics:
-        floor.update_caustics(obj, sun, result, n)
+        floor.update_caustics(obj, sun_dir, result, n)
     # The displacement is a fresh float32 array: turn it into positions in place.
-    positions = np.add(result["displacement"], cached["rest"], out=result["displacement"])
-    foam = result["foam"] if result["foam"] is not None else cached["no_foam"]
+    positions = np.add(result["displacement"], state.rest, out=result["displacement"])
+    foam = result["foam"] if result["foam"] is not None else state.no_foam
     ocean_mesh.write(data, positions, result["normal"], foam)
     if material.is_water_material(obj.active_material):
         osl.set_time(obj.active_material, t)
     if foam_image:
         textures.update_foam_image(textures.foam_image_name(obj), result["tile"]["foam"])
-    _written[uid] = state
+    state.written = written
     return True
 
 
@@ -137,15 +105,9 @@ def update_scene(scene, force=False):
 
 def settings_changed(obj, scene):
     """Property update callback target: re-evaluate one object now (unless suspended)."""
-    if _state["suspended"] or scene is None or not obj.ocean_gerstner.is_ocean:
+    if runtime.flags.suspended or scene is None or not obj.ocean_gerstner.is_ocean:
         return
     update_object(obj, scene)
-
-
-def reset_caches():
-    _engines.clear()
-    _samplers.clear()
-    _written.clear()
 
 
 @bpy.app.handlers.persistent
@@ -164,8 +126,8 @@ def on_depsgraph_update(scene, *_args):
 def on_load_post(*_args):
     # session_uids and data-blocks are new after a load: start afresh, and make sure renders
     # from the command line (blender -b file.blend -a) do not block the UI thread's data.
-    reset_caches()
-    _state["rendering"] = False
+    runtime.clear()
+    runtime.flags.rendering = False
     for scene in bpy.data.scenes:
         if ocean_objects(scene):
             scene.render.use_lock_interface = True
@@ -175,13 +137,13 @@ def on_load_post(*_args):
 @bpy.app.handlers.persistent
 def on_undo_redo(scene, *_args):
     # Undo restores older mesh data under the same session_uid: the skip record is stale.
-    _written.clear()
+    runtime.clear()
     update_scene(scene, force=True)
 
 
 @bpy.app.handlers.persistent
 def on_render_init(scene, *_args):
-    _state["rendering"] = True
+    runtime.flags.rendering = True
     # The engine or shading system may have changed since the material was last built.
     for obj in ocean_objects(scene):
         if material.is_water_material(obj.active_material):
@@ -191,7 +153,7 @@ def on_render_init(scene, *_args):
 
 @bpy.app.handlers.persistent
 def on_render_end(scene, *_args):
-    _state["rendering"] = False
+    runtime.flags.rendering = False
     update_scene(scene)
 
 
@@ -219,4 +181,4 @@ def unregister():
         handlers = getattr(bpy.app.handlers, name)
         while fn in handlers:
             handlers.remove(fn)
-    reset_caches()
+    runtime.clear()

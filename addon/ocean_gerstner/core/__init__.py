@@ -1,6 +1,6 @@
 """The wave engine: numpy only, never bpy (usable and tested in any Python)."""
 
-from . import dispersion, foam, lod, spectra, spreading
+from . import dispersion, foam, lod, models, ranges, spectra, spreading
 from .fft_ocean import FFTOcean, estimate_memory
 from .gerstner import WaveSet
 from .params import OceanParams
@@ -15,6 +15,8 @@ __all__ = [
     "estimate_memory",
     "foam",
     "lod",
+    "models",
+    "ranges",
     "spectra",
     "spreading",
 ]

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from . import ranges
+
 WATER_IOR = 1.333
 SUN_ANGULAR_RADIUS = math.radians(0.2666)  # the sun's disc, seen from the Earth
 
@@ -37,8 +39,9 @@ def refract(sun, normal, ior=WATER_IOR):
 
 
 def _check(name, value, ok, allowed):
+    """ValueError naming an argument whose shape or direction is not allowed."""
     if not ok:
-        raise ValueError(f"{name} = {value!r} is outside the allowed range {allowed}")
+        raise ValueError(f"{name} = {value!r} is not allowed: expected {allowed}")
 
 
 def caustic_image(
@@ -72,28 +75,13 @@ def caustic_image(
     )
     n = d.shape[0]
     _check("normal.shape", nrm.shape, nrm.shape == d.shape, f"{d.shape} (as displacement)")
-    _check("tile_size", tile_size, math.isfinite(tile_size) and tile_size > 0, "(0, inf) m")
-    _check("depth", depth, math.isfinite(depth) and depth > 0, "(0, inf) m")
-    _check("ior", ior, math.isfinite(ior) and 1.0 <= ior <= 3.0, "[1, 3]")
-    _check(
-        "sample_blur",
-        sample_blur,
-        math.isfinite(sample_blur) and sample_blur >= 0,
-        "[0, inf) sample spacings",
-    )
-    _check(
-        "sun_radius",
-        sun_radius,
-        math.isfinite(sun_radius) and 0 <= sun_radius < 0.5,
-        "[0, 0.5) rad",
-    )
+    ranges.check_positive("tile_size", tile_size)
+    ranges.check_positive("depth", depth)
+    ranges.check_number("ior", ior, 1.0, 3.0)
+    ranges.check_number("sample_blur", sample_blur, 0.0, math.inf, allow_inf=False)
+    ranges.check_number("sun_radius", sun_radius, 0.0, 0.5)
     res = n if resolution is None else resolution
-    _check(
-        "resolution",
-        res,
-        isinstance(res, int | np.integer) and 2 <= res <= 8192,
-        "integers [2, 8192]",
-    )
+    ranges.check_number("resolution", res, 2, 8192, integer=True)
     sun = np.asarray(sun_direction, dtype=np.float64)
     length = float(np.linalg.norm(sun)) if sun.shape == (3,) else 0.0
     _check(

@@ -6,23 +6,22 @@ import math
 
 import numpy as np
 
+from . import ranges
+
 
 def check_settings(threshold, softness, decay_time):
-    """ValueError naming the setting unless threshold ∈ [-1, 2], softness ∈ (0, 2], decay ≥ 0."""
-    for name, value, low, high, low_open in (
-        ("threshold", threshold, -1.0, 2.0, False),
-        ("softness", softness, 0.0, 2.0, True),
-        ("decay_time", decay_time, 0.0, 600.0, False),
-    ):
-        ok = math.isfinite(value) and (low < value if low_open else low <= value) and value <= high
-        if not ok:
-            bracket = "(" if low_open else "["
-            raise ValueError(
-                f"{name} = {value!r} is outside the allowed range {bracket}{low:g}, {high:g}]"
-            )
+    """ValueError naming the setting unless it is within its range (core.ranges)."""
+    ranges.check("foam_threshold", threshold, "threshold")
+    ranges.check("foam_softness", softness, "softness")
+    ranges.check("foam_decay_time", decay_time, "decay_time")
 
 
-def coverage(jacobian, threshold=0.4, softness=0.3):
+THRESHOLD = ranges.default("foam_threshold")
+SOFTNESS = ranges.default("foam_softness")
+DECAY_TIME = ranges.default("foam_decay_time")
+
+
+def coverage(jacobian, threshold=THRESHOLD, softness=SOFTNESS):
     """Instantaneous foam in [0, 1]: 0 for J ≥ threshold, rising linearly to 1 at
     J = threshold − softness. float32 in, float32 out (it goes to Blender); else float64."""
     j = np.asarray(jacobian)
@@ -37,7 +36,13 @@ class FoamHistory:
     points; lattice values are cached (pure function values, so the cache changes speed only)."""
 
     def __init__(
-        self, jacobian_at, threshold=0.4, softness=0.3, decay_time=2.0, step=None, cache_size=64
+        self,
+        jacobian_at,
+        threshold=THRESHOLD,
+        softness=SOFTNESS,
+        decay_time=DECAY_TIME,
+        step=None,
+        cache_size=64,
     ):
         check_settings(threshold, softness, decay_time)
         self._jacobian_at = jacobian_at

@@ -5,13 +5,15 @@ z = Σ A_i cos θ_i, so waves travel along +k_i and crests sharpen. With Σ Q_i 
 surface never loops: both eigenvalues of the horizontal map's Jacobian stay ≥ 1 − Σ Q_i |k_i| A_i.
 """
 
+import math
+
 import numpy as np
 
-from . import checks, dispersion, phase, spectra, spreading
+from . import checks, dispersion, phase, ranges, spectra, spreading
 from .fft_ocean import unit_vectors
 
 FIELDS = ("displacement", "normal", "tangent", "binormal", "jacobian")
-MAX_WAVES = 4096
+MAX_WAVES = ranges.RANGES["wave_count"].high
 _CHUNK = 8192  # points per block: bounds the (points × waves) temporaries to a few MB
 
 # The report's four-wave set in its own convention (GPU Gems 1, ch. 1, z up): amplitude A (m),
@@ -78,13 +80,10 @@ class WaveSet:
         drawn from D(θ; ω) by Latin-hypercube stratified inverse CDF. Waves shorter than
         `min_wavelength` (m) are left out (e.g. twice a mesh's vertex spacing: they would alias).
         `steepness` is the global Q in [0, 1] (default min(choppiness, 1)): Q_i = Q/(|k_i|A_i·n)."""
-        if not (isinstance(count, (int, np.integer)) and 1 <= count <= MAX_WAVES):
-            raise ValueError(f"count = {count!r} must be an integer in [1, {MAX_WAVES}]")
+        count = ranges.check_number("count", count, 1, MAX_WAVES, integer=True)
         q = min(params.choppiness, 1.0) if steepness is None else steepness
-        if not (np.isfinite(q) and 0.0 <= q <= 1.0):
-            raise ValueError(f"steepness = {q!r} is outside the allowed range [0, 1]")
-        if not (np.isfinite(min_wavelength) and min_wavelength >= 0):
-            raise ValueError(f"min_wavelength = {min_wavelength!r} must be ≥ 0 metres")
+        q = ranges.check("steepness", q)
+        ranges.check_number("min_wavelength", min_wavelength, 0.0, math.inf, allow_inf=False)
         rng = np.random.default_rng([params.seed, count])
         bins = frequency_bins(params, count, min_wavelength)
         if bins is None:  # no wind, or no wave long enough for min_wavelength: a flat sea
@@ -227,7 +226,7 @@ def frequency_bins(params, count, min_wavelength=0.0):
         omega_max = float(dispersion.angular_frequency(2 * np.pi / min_wavelength, params.depth))
     if wp <= 0 or omega_max <= wp / 20.0:
         return None
-    grid = np.geomspace(wp / 20.0, min(wp * 200.0, omega_max), 20000)
+    grid = spectra.quadrature_grid(wp, omega_max)
     cdf = spectra.cumulative_energy(params, grid)
     m0 = cdf[-1]
     # A band holding < 1e-12 of the sea's variance (an RMS height < 1e-6 Hs) is empty: its m0 may

@@ -31,39 +31,13 @@ import math
 
 import numpy as np
 
-from . import dispersion, spectra, spreading
+from . import dispersion, ranges, spectra, spreading
 from .gerstner import MAX_WAVES, frequency_bins
-from .params import MAX_RESOLUTION, MIN_RESOLUTION
+from .params import MAX_RESOLUTION, MIN_RESOLUTION, check_resolution
 
 _N_THETA = 128  # directions in the polar integral outside the FFT square (midpoint rule)
 _N_OMEGA = 384  # log-spaced frequencies per direction, from the edge to 200× it (or ω_p)
 _N_DRAWS = 64  # log-uniform positions of a Gerstner set's end waves inside their bins
-
-
-def _check_positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
-        raise ValueError(f"{name} = {value!r} must be a finite number > 0")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r} is outside the allowed range (0, inf), finite")
-    return float(value)
-
-
-def _check_tolerance(tolerance):
-    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float, np.number)):
-        raise ValueError(f"tolerance = {tolerance!r} must be a number in (0, 1]")
-    if not (math.isfinite(tolerance) and 0 < tolerance <= 1):
-        raise ValueError(f"tolerance = {tolerance!r} is outside the allowed range (0, 1]")
-    return float(tolerance)
-
-
-def _check_resolution(resolution):
-    ok = isinstance(resolution, (int, np.integer)) and not isinstance(resolution, bool)
-    if not (ok and MIN_RESOLUTION <= resolution <= MAX_RESOLUTION and resolution % 2 == 0):
-        raise ValueError(
-            f"resolution = {resolution!r} must be an even integer in "
-            f"[{MIN_RESOLUTION}, {MAX_RESOLUTION}]"
-        )
-    return int(resolution)
 
 
 def mesh_resolution(tile_size, vertex_spacing, power_of_two=True):
@@ -71,7 +45,7 @@ def mesh_resolution(tile_size, vertex_spacing, power_of_two=True):
     tile_size (both metres): N ≤ tile_size / vertex_spacing, rounded down to a power of two (or
     to an even size with power_of_two=False), clamped to [16, 4096], the engine's range (so a
     mesh coarser than 16 vertices per tile still gets the minimum tile, which it undersamples)."""
-    ratio = _check_positive("tile_size", tile_size) / _check_positive(
+    ratio = ranges.check_positive("tile_size", tile_size) / ranges.check_positive(
         "vertex_spacing", vertex_spacing
     )
     if ratio < MIN_RESOLUTION:
@@ -103,7 +77,7 @@ def fast_size(limit):
 
 def min_wavelength(vertex_spacing):
     """Shortest wavelength (m) a mesh with this vertex spacing shows without aliasing: 2·s."""
-    return 2.0 * _check_positive("vertex_spacing", vertex_spacing)
+    return 2.0 * ranges.check_positive("vertex_spacing", vertex_spacing)
 
 
 def _square_half_width(tile_size, resolution):
@@ -151,7 +125,7 @@ def fft_error(params, resolution=None, vertex_spacing=None):
     params.resolution) against the same tile at the full resolution the mesh can show
     (mesh_resolution(params.tile_size, vertex_spacing, power_of_two=False)), or against
     unlimited resolution without a mesh. 0 when the resolution reaches the reference."""
-    n = _check_resolution(params.resolution if resolution is None else resolution)
+    n = check_resolution(params.resolution if resolution is None else resolution)
     ref = math.inf
     if vertex_spacing is not None:
         mesh_n = mesh_resolution(params.tile_size, vertex_spacing, power_of_two=False)
@@ -167,7 +141,7 @@ def fft_resolution(params, tolerance, vertex_spacing=None, power_of_two=True):
     above what the mesh can show (mesh_resolution), nor outside [16, 4096]: powers of two, or
     every even size with power_of_two=False. If even the cap misses the tolerance (no mesh and
     a tiny tolerance, or a power-of-two cap well below the mesh's own resolution), the cap."""
-    tol = _check_tolerance(tolerance)
+    tol = ranges.check("tolerance", tolerance)
     cap = MAX_RESOLUTION
     if vertex_spacing is not None:
         cap = mesh_resolution(params.tile_size, vertex_spacing, power_of_two)
@@ -189,15 +163,14 @@ def gerstner_error(params, count, vertex_spacing=None):
     """Predicted RMS height error / Hs of WaveSet.from_spectrum(params, count,
     min_wavelength(vertex_spacing)): the spectrum's expected energy outside the span of its
     waves (see the module docstring), up to the mesh's shortest wave ω(π/s) (∞ without a mesh)."""
-    if not (isinstance(count, (int, np.integer)) and 1 <= count <= MAX_WAVES):
-        raise ValueError(f"count = {count!r} must be an integer in [1, {MAX_WAVES}]")
+    ranges.check_number("count", count, 1, MAX_WAVES, integer=True)
     cut_wl = 0.0 if vertex_spacing is None else min_wavelength(vertex_spacing)
     bins = frequency_bins(params, count, cut_wl)
     if bins is None:  # no sea, or none the mesh can show: nothing is left out of what it shows
         return 0.0
     edges = bins[0]
     wp = spectra.peak_frequency(params)
-    grid = np.geomspace(wp / 20.0, wp * 200.0, 20000)
+    grid = spectra.quadrature_grid(wp)
     cdf = spectra.cumulative_energy(params, grid)
     visible = cdf[-1]
     if vertex_spacing is not None:
@@ -219,7 +192,7 @@ def gerstner_count(params, tolerance, vertex_spacing=None):
     """Smallest wave count whose gerstner_error ≤ tolerance (fraction of Hs in (0, 1]); use it
     with min_wavelength=min_wavelength(vertex_spacing). MAX_WAVES if none reaches it: without a
     mesh, from_spectrum's 10⁻⁴ quantile tails set a floor of about 0.0035."""
-    tol = _check_tolerance(tolerance)
+    tol = ranges.check("tolerance", tolerance)
     lo, hi = 1, MAX_WAVES  # the bins' end edges move outwards as the count grows: bisect
     while lo < hi:
         mid = (lo + hi) // 2

@@ -2,49 +2,23 @@
 
 import dataclasses
 import math
-import numbers
 
+from . import ranges
 from .spreading import SPREADINGS
 
 SPECTRA = ("phillips", "pierson_moskowitz", "jonswap", "tma")
-MIN_RESOLUTION = 16
-MAX_RESOLUTION = 4096
-
-# (low, high) inclusive bounds of the float fields, in SI units; None = unbounded on that side.
-_FLOAT_RANGES = {
-    "wind_speed": (0.0, 60.0),
-    "wind_direction": (-4.0 * math.pi, 4.0 * math.pi),
-    "fetch": (1.0, 1e7),
-    "depth": (0.1, math.inf),
-    "swell": (0.0, 1.0),
-    "tile_size": (0.01, 1e5),
-    "choppiness": (0.0, 10.0),
-}
-_INT_RANGES = {"resolution": (MIN_RESOLUTION, MAX_RESOLUTION), "seed": (0, 2**32 - 1)}
+MIN_RESOLUTION = ranges.RANGES["resolution"].low
+MAX_RESOLUTION = ranges.RANGES["resolution"].high
 _CHOICES = {"spectrum": SPECTRA, "spreading": SPREADINGS}
 
 
-def _check_float(name, value):
-    low, high = _FLOAT_RANGES[name]
-    allowed = f"[{low:g}, {high:g}]"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} = {value!r} must be a number in {allowed}")
-    value = float(value)
-    finite_ok = math.isfinite(value) or (name == "depth" and value == math.inf)
-    if not finite_ok or not low <= value <= high:
-        raise ValueError(f"{name} = {value!r} is outside the allowed range {allowed}")
-    return value
-
-
-def _check_int(name, value):
-    low, high = _INT_RANGES[name]
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} = {value!r} must be an integer in [{low}, {high}]")
-    value = int(value)
-    if not low <= value <= high:
-        raise ValueError(f"{name} = {value!r} is outside the allowed range [{low}, {high}]")
-    if name == "resolution" and value % 2:
-        raise ValueError(f"resolution = {value} must be even, in [{low}, {high}]")
+def check_resolution(value, name="resolution"):
+    """An even FFT resolution in [16, 4096]."""
+    value = ranges.check_number(name, value, MIN_RESOLUTION, MAX_RESOLUTION, integer=True)
+    if value % 2:
+        raise ValueError(
+            f"{name} = {value} must be an even integer in [{MIN_RESOLUTION}, {MAX_RESOLUTION}]"
+        )
     return value
 
 
@@ -62,26 +36,26 @@ class OceanParams:
     `choppiness` the horizontal displacement factor λ, `swell` 0..1 narrows the spreading."""
 
     spectrum: str = "jonswap"
-    wind_speed: float = 10.0
-    wind_direction: float = 0.0
-    fetch: float = 100e3
+    wind_speed: float = ranges.default("wind_speed")
+    wind_direction: float = ranges.default("wind_direction")
+    fetch: float = ranges.default("fetch")
     depth: float = math.inf
     spreading: str = "hasselmann"
-    swell: float = 0.0
-    tile_size: float = 200.0
-    resolution: int = 256
-    choppiness: float = 1.0
-    seed: int = 0
+    swell: float = ranges.default("swell")
+    tile_size: float = ranges.default("tile_size")
+    resolution: int = ranges.default("resolution")
+    choppiness: float = ranges.default("choppiness")
+    seed: int = ranges.default("seed")
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if f.name in _FLOAT_RANGES:
-                value = _check_float(f.name, value)
-            elif f.name in _INT_RANGES:
-                value = _check_int(f.name, value)
-            else:
+            if f.name == "resolution":
+                value = check_resolution(value)
+            elif f.name in _CHOICES:
                 value = _check_choice(f.name, value)
+            else:
+                value = ranges.check(f.name, value)
             object.__setattr__(self, f.name, value)  # normalised type (e.g. int → float)
 
     def to_dict(self):

@@ -135,13 +135,22 @@ def cumulative_energy(params, omega):
     return np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(omega))])
 
 
-def spectral_moment_m0(params, samples=20000):
-    """m0 = ∫S(ω)dω of `params`' spectrum, integrated on a log grid around the peak out to where
-    the ω⁻⁵ tail holds less than 1e-9 of it."""
+QUADRATURE_SAMPLES = 20000
+
+
+def quadrature_grid(omega_p, upper=np.inf, samples=QUADRATURE_SAMPLES):
+    """The log-spaced ω grid (rad/s) every ∫ S dω of the engine uses: from ω_p/20, below which
+    every spectrum here holds < 1e-9 of m0, to 200·ω_p, past which the ω⁻⁵ tail holds < 1e-9
+    of it (or to `upper` when that is lower)."""
+    return np.geomspace(omega_p / 20.0, min(omega_p * 200.0, upper), samples)
+
+
+def spectral_moment_m0(params, samples=QUADRATURE_SAMPLES):
+    """m0 = ∫S(ω)dω of `params`' spectrum on the quadrature grid."""
     wp = peak_frequency(params)
     if wp <= 0:
         return 0.0
-    omega = np.geomspace(wp / 20.0, wp * 200.0, samples)
+    omega = quadrature_grid(wp, samples=samples)
     return (significant_wave_height(frequency_spectrum(params, omega), omega) / 4.0) ** 2
 
 
