@@ -8,7 +8,7 @@ import pathlib
 import sys
 import time
 
-from . import accuracy, blender_side, core_speedup
+from . import accuracy, baseline, blender_side, core_speedup
 from . import models as bench_models
 from .common import git_revision, machine, versions
 
@@ -298,6 +298,18 @@ def write_results(ctx, path):
     for r in ctx["models"]:
         lines.append(f"| {r['model']} | {'on' if r['foam'] else 'off'} | {r['ms']:.2f} |")
     lines.append("")
+    if ctx.get("baseline"):
+        rev = ctx["baseline_revision"]
+        lines += [
+            f"## 5. Per-frame update against {rev} (same run)",
+            "",
+            f"`bench/baseline.py`: the add-on of {rev} (`git archive`) and this tree, each in",
+            "fresh processes alternating over rounds, the same operator call (FFT, moderate_sea,",
+            "200 m, vertices on the nodes), median `frame_set` over all rounds.",
+            "",
+            baseline.table(ctx["baseline"], rev),
+            "",
+        ]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -305,6 +317,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="few repeats (smoke test)")
     parser.add_argument("--command", default="bash scripts/bench.sh")
+    parser.add_argument(
+        "--baseline", metavar="REV", help="also time the per-frame update of revision REV"
+    )
     args = parser.parse_args(argv)
     start = time.time()
     load_start = machine()["load"]
@@ -315,6 +330,9 @@ def main(argv=None):
     acc = accuracy.run(quick=args.quick)
     print("per-frame update of each model at 256²")
     models = bench_models.run(quick=args.quick)
+    if args.baseline:
+        print(f"per-frame update against {args.baseline}")
+    base = baseline.run(args.baseline, quick=args.quick) if args.baseline else None
     ctx = {
         "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "command": args.command,
@@ -326,6 +344,8 @@ def main(argv=None):
         "blender": blender,
         "accuracy": acc,
         "models": models,
+        "baseline": base,
+        "baseline_revision": args.baseline,
         "elapsed": time.time() - start,
     }
     # A smoke run's numbers are not for the record: they go to out/, not over bench/'s files.
