@@ -121,6 +121,30 @@ def test_spreading_peaks_downwind_and_swell_narrows_it():
         assert widths[0] > widths[1] > widths[2]
 
 
+def _donelan_banner_beta_printed(r):
+    """β of Donelan, Hamilton & Hui (1985) and Banner (1990) as printed, one ratio at a time."""
+    if r < 0.95:
+        return 2.61 * r**1.3
+    if r < 1.6:
+        return 2.28 * r**-1.3
+    return 10.0 ** (-0.4 + 0.8393 * math.exp(-0.567 * math.log(r**2)))
+
+
+def test_donelan_banner_beta_is_the_printed_law():
+    ratios = [0.3, 0.7, 0.94, 0.95, 1.0, 1.3, 1.59, 1.6, 2.0, 4.0, 10.0]
+    got = spreading.donelan_banner_beta(np.array(ratios))
+    want = [_donelan_banner_beta_printed(r) for r in ratios]
+    print("beta(r):", dict(zip(ratios, np.round(got, 4), strict=True)))
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+@pytest.mark.parametrize("joint", [0.95, 1.6])
+def test_donelan_banner_beta_is_continuous_at_its_joints(joint):
+    below, above = spreading.donelan_banner_beta(np.array([joint * (1 - 1e-9), joint]))
+    print(f"beta at {joint}: {below:.4f} below, {above:.4f} above")
+    assert below == pytest.approx(above, rel=0.01)
+
+
 def test_log_gamma_matches_the_standard_library():
     z = np.array([0.0, 1e-6, 0.5, 1.0, 2.5, 11.3, 80.0, 400.0])
     expected = np.array([math.lgamma(v + 1) for v in z])

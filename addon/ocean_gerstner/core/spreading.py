@@ -69,10 +69,12 @@ def hasselmann_s(ratio, omega_p, wind_speed):
 
 
 def donelan_banner_beta(ratio):
-    """β(ω/ω_p) of the sech²(βθ) law: Donelan et al. below 1.6·ω_p, Banner above."""
+    """β(ω/ω_p) of the sech²(βθ) law: Donelan et al. (1985) 2.61·r^1.3 below 0.95 and
+    2.28·r^−1.3 up to 1.6, Banner (1990) 10^(−0.4 + 0.8393·exp(−0.567·ln r²)) above; the three
+    meet within 0.2 % at both joints."""
     with np.errstate(divide="ignore", over="ignore"):  # the branch not taken may overflow
         high = 10.0 ** (-0.4 + 0.8393 * np.exp(-0.567 * np.log(ratio**2)))
-    mid = np.where(ratio < 1.6, 2.28 * ratio**-0.65, high)
+    mid = np.where(ratio < 1.6, 2.28 * ratio**-1.3, high)
     return np.where(ratio < 0.95, 2.61 * ratio**1.3, mid)
 
 
