@@ -16,7 +16,7 @@ SHIPPED = (
     "shallow_lagoon",
     "seed_report",
 )
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 
 
 def _add(preset, **kwargs):

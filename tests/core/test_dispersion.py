@@ -6,7 +6,14 @@ import pytest
 
 from ocean_gerstner.core import FFTOcean, OceanParams, dispersion
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
+
+
+def test_one_standard_gravity_and_the_reports_own():
+    from ocean_gerstner.core import gerstner
+
+    assert dispersion.GRAVITY == 9.80665
+    assert gerstner.REPORT_GRAVITY == 9.81  # the report's scene keeps its printed value
 
 
 def test_deep_and_shallow_limits():

@@ -8,7 +8,7 @@ import pytest
 
 from ocean_gerstner.core import FFTOcean, OceanParams, spectra
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 
 
 def _heights(p, seeds, t=0.0):

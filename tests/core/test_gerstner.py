@@ -9,7 +9,7 @@ import pytest
 from ocean_gerstner.core import OceanParams, WaveSet, dispersion, spectra
 from ocean_gerstner.core.gerstner import REPORT_GRAVITY, REPORT_KAPPA, REPORT_WAVES
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 
 
 def _dense_grid(size, n):

@@ -12,7 +12,7 @@ import pytest
 
 from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, dispersion, lod, spectra
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 PRESETS = {
     "jonswap_deep": OceanParams(tile_size=200.0, choppiness=0.0),
     "tma_shallow_swell": OceanParams(

@@ -7,7 +7,7 @@ import pytest
 
 from ocean_gerstner.core import OceanParams, spectra, spreading
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 
 
 def _m0(S, omega):

@@ -12,7 +12,7 @@ from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, spectra
 from ocean_gerstner.core.params import SPECTRA
 from ocean_gerstner.core.spreading import SPREADINGS
 
-G = 9.81
+G = 9.80665  # standard gravity, m/s²
 RES = 32
 
 

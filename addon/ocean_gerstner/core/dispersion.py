@@ -2,7 +2,7 @@
 
 import numpy as np
 
-GRAVITY = 9.81  # m/s²
+GRAVITY = 9.80665  # m/s², standard gravity (the report's own model keeps its 9.81)
 SURFACE_TENSION = 0.074  # N/m, clean water at about 20 °C
 WATER_DENSITY = 1000.0  # kg/m³
 
