@@ -68,16 +68,43 @@ def test_tma_tends_to_jonswap_in_deep_water_and_never_exceeds_it():
     j = spectra.jonswap(omega, u, fetch)
     np.testing.assert_allclose(spectra.tma(omega, u, fetch, math.inf), j, rtol=0)
     deep = spectra.tma(omega, u, fetch, 1e4)
-    deep_enough = omega > 2 * math.sqrt(G / 1e4)  # ω·sqrt(h/g) ≥ 2: Φ = 1
-    np.testing.assert_allclose(deep[deep_enough], j[deep_enough])
+    deep_enough = omega > 4 * math.sqrt(G / 1e4)  # ω·sqrt(h/g) > 4: k·h > 16, 1 − Φ < 1e-12
+    np.testing.assert_allclose(deep[deep_enough], j[deep_enough], rtol=1e-12)
     for depth in (0.3, 2.0, 10.0, 100.0):
         assert np.all(spectra.tma(omega, u, fetch, depth) <= j)
     shallow = [_m0(spectra.tma(omega, u, fetch, d), omega) for d in (1.0, 3.0, 10.0, 30.0)]
     assert np.all(np.diff(shallow) > 0)
 
 
-def test_kitaigorodskii_factor_matches_its_exact_definition():
-    # Φ = k(ω,h)^−3 dk/dω / (k∞^−3 dk∞/dω): the piecewise form is a close fit to it.
+def _kh_by_bisection(omega_h):
+    """k·h solving ω_h² = kh·tanh(kh) (ω_h = ω·sqrt(h/g)), by bisection to full precision."""
+    lo, hi = 0.0, max(omega_h, omega_h**2) + 1.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mid * math.tanh(mid) < omega_h**2 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _thompson_vincent(omega_h):
+    """Thompson & Vincent's (1983) piecewise approximation of Kitaigorodskii's factor."""
+    if omega_h <= 1.0:
+        return 0.5 * omega_h**2
+    return 1.0 - 0.5 * (2.0 - omega_h) ** 2 if omega_h < 2.0 else 1.0
+
+
+@pytest.mark.parametrize("depth", [0.5, 5.0, 80.0])
+def test_kitaigorodskii_factor_is_the_exact_one(depth):
+    omega_h = np.array([0.01, 0.3, 0.8, 1.0, 1.07, 1.5, 2.0, 3.0, 6.0])
+    omega = omega_h * math.sqrt(G / depth)
+    want = []
+    for wh in omega_h:
+        kh = _kh_by_bisection(wh)
+        want.append(math.tanh(kh) ** 2 / (1 + 2 * kh / math.sinh(2 * kh)))
+    np.testing.assert_allclose(spectra.kitaigorodskii(omega, depth), want, rtol=1e-12)
+
+
+def test_kitaigorodskii_factor_is_the_ratio_of_wavenumber_densities():
+    # Kitaigorodskii's definition: Φ = k^−3 dk/dω / (k∞^−3 dk∞/dω), via the group velocity.
     from ocean_gerstner.core import dispersion
 
     h = 5.0
@@ -86,7 +113,33 @@ def test_kitaigorodskii_factor_matches_its_exact_definition():
     dk = 1.0 / dispersion.group_velocity(k, h)
     k_inf = omega**2 / G
     exact = k**-3 * dk / (k_inf**-3 * (2 * omega / G))
-    assert np.max(np.abs(spectra.kitaigorodskii(omega, h) - exact)) < 0.08
+    np.testing.assert_allclose(spectra.kitaigorodskii(omega, h), exact, rtol=1e-9)
+
+
+def test_kitaigorodskii_factor_limits():
+    h = 3.0
+    scale = math.sqrt(G / h)  # ω = ω_h · scale
+    shallow = np.array([1e-6, 1e-4, 1e-3])
+    np.testing.assert_allclose(
+        spectra.kitaigorodskii(shallow * scale, h), 0.5 * shallow**2, rtol=1e-6
+    )
+    deep = np.array([4.0, 10.0, 100.0, 1e4])  # k·h ≈ ω_h² ≥ 16, up to where sinh overflows
+    np.testing.assert_allclose(spectra.kitaigorodskii(deep * scale, h), 1.0, rtol=1e-12)
+    assert np.all(spectra.kitaigorodskii(np.array([0.0, -2.0]), h) == 0.0)
+    np.testing.assert_array_equal(spectra.kitaigorodskii(np.array([0.0, 1.0]), math.inf), 1.0)
+    for depth in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match=rf"depth = {depth!r} is outside"):
+            spectra.kitaigorodskii(np.ones(2), depth)
+
+
+def test_thompson_vincent_approximation_is_within_its_known_error():
+    omega_h = np.linspace(0.01, 3.0, 29901)
+    exact = spectra.kitaigorodskii(omega_h * math.sqrt(G / 2.0), 2.0)
+    rel = np.array([_thompson_vincent(w) for w in omega_h]) / exact - 1
+    worst = np.argmax(np.abs(rel))
+    print(f"piecewise Φ: worst relative error {rel[worst]:+.4f} at ω_h = {omega_h[worst]:.3f}")
+    assert 0.035 < abs(rel[worst]) < 0.042
+    assert 1.0 < omega_h[worst] < 1.15
 
 
 def test_no_wind_is_a_flat_sea():

@@ -72,13 +72,21 @@ def jonswap(omega, wind_speed, fetch, gamma=JONSWAP_GAMMA):
 
 
 def kitaigorodskii(omega, depth):
-    """Depth attenuation Φ(ω_h) of the TMA spectrum, ω_h = ω·sqrt(h/g) (Thompson & Vincent's
-    piecewise form of Kitaigorodskii's factor): 1 in deep water, ½ω_h² in the shallow limit."""
+    """Kitaigorodskii's depth factor of the TMA spectrum, exactly: Φ = tanh²(kh) / (1 + 2kh /
+    sinh 2kh) with k(ω) from ω² = g·k·tanh(kh). It is 1 in deep water, ½ω_h² in the shallow
+    limit (ω_h = ω·sqrt(h/g)) and 0 at ω ≤ 0. (Thompson & Vincent's piecewise fit of it is off
+    by up to 4 %.) depth in metres, > 0 or inf."""
     omega = np.asarray(omega, dtype=np.float64)
+    if not (depth > 0):
+        raise ValueError(f"depth = {depth!r} is outside the allowed range (0, inf]")
     if not np.isfinite(depth):
         return np.ones_like(omega)
-    wh = omega * np.sqrt(depth / GRAVITY)
-    return np.where(wh <= 1.0, 0.5 * wh**2, np.where(wh < 2.0, 1.0 - 0.5 * (2.0 - wh) ** 2, 1.0))
+    kh = dispersion.wavenumber(omega, depth) * depth
+    pos = kh > 0
+    kh = np.where(pos, kh, 1.0)
+    # 2kh/sinh 2kh = 4kh·e^(−2kh) / (1 − e^(−4kh)): no overflow for large kh, exact as kh → 0.
+    ratio = 4.0 * kh * np.exp(-2.0 * kh) / -np.expm1(-4.0 * kh)
+    return np.where(pos, np.tanh(kh) ** 2 / (1.0 + ratio), 0.0)
 
 
 def tma(omega, wind_speed, fetch, depth, gamma=JONSWAP_GAMMA):
