@@ -110,7 +110,7 @@ def test_normals_and_jacobian_match_derivatives_of_the_returned_surface(chop):
 def test_folds_grow_with_choppiness():
     base = OceanParams(wind_speed=18.0, tile_size=200.0, resolution=128, seed=4)
     folded = []
-    for chop in (0.0, 0.5, 1.0, 2.0, 3.0, 5.0):
+    for chop in (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0):
         p = OceanParams.from_dict({**base.to_dict(), "choppiness": chop})
         jac = FFTOcean(p).evaluate(3.0, ("jacobian",))["jacobian"]
         folded.append(np.mean(jac < 0))

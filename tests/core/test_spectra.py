@@ -33,24 +33,113 @@ def test_pm_peak_is_where_the_spectrum_peaks():
     assert spectra.peak_frequency(p) == pytest.approx(found, rel=1e-4)
 
 
-def test_jonswap_peak_and_alpha_follow_the_fetch_laws():
-    u, fetch = 10.0, 50e3
-    alpha, wp = spectra.jonswap_parameters(u, fetch)
-    x = G * fetch / u**2
-    assert alpha == pytest.approx(0.076 * x**-0.22)
-    assert wp == pytest.approx(22 * (G**2 / (u * fetch)) ** (1 / 3))
-    omega = np.linspace(0.3, 3.0, 100001)
-    assert omega[np.argmax(spectra.jonswap(omega, u, fetch))] == pytest.approx(wp, rel=1e-3)
+def _pm_peak(u10):
+    """The Pierson–Moskowitz peak: dS/dω = 0 of ω⁻⁵·exp(−0.74·(g/(U19.5·ω))⁴), U19.5 = 1.026·U10,
+    is at ω⁴ = 0.8·0.74·(g/U19.5)⁴."""
+    return (0.8 * 0.74) ** 0.25 * G / (1.026 * u10)
 
 
-def test_jonswap_stops_growing_at_full_development():
+def _energy_law_hs(u10, fetch):
+    """JONSWAP's measured energy–fetch law: Hs = 0.0016·sqrt(gF/U²)·U²/g."""
+    return 0.0016 * math.sqrt(G * fetch / u10**2) * u10**2 / G
+
+
+def _printed_peak(u10, fetch):
+    """JONSWAP's printed peak law f_p = 3.5·(g/U10)·x̃^−0.33, as ω_p = 2π·f_p."""
+    return 2 * math.pi * 3.5 * G / u10 * (G * fetch / u10**2) ** -0.33
+
+
+def _hs(S, omega):
+    return 4 * math.sqrt(_m0(S, omega))
+
+
+@pytest.mark.parametrize("u10, fetch", [(5.0, 2e3), (10.0, 1e4), (10.0, 1e5), (20.0, 3e5)])
+def test_jonswap_follows_the_measured_energy_and_peak_laws(u10, fetch):
+    wp = _printed_peak(u10, fetch)
+    assert G * fetch / u10**2 < 1.8e4  # below full development
+    omega = np.linspace(1e-3, 60 * wp, 600001)
+    s = spectra.jonswap(omega, u10, fetch)
+    hs = _hs(s, omega)
+    print(f"U10 {u10}, F {fetch:g}: Hs {hs:.4f} m, energy law {_energy_law_hs(u10, fetch):.4f} m")
+    assert hs == pytest.approx(_energy_law_hs(u10, fetch), rel=0.005)
+    assert spectra.jonswap_parameters(u10, fetch)[1] == pytest.approx(wp, rel=1e-12)
+    assert omega[np.argmax(s)] == pytest.approx(wp, rel=1e-4)
+    p = OceanParams(spectrum="jonswap", wind_speed=u10, fetch=fetch)
+    assert spectra.peak_frequency(p) == pytest.approx(wp, rel=1e-12)
+
+
+def test_moderate_sea_height():
+    omega = np.linspace(1e-3, 60.0, 600001)
+    hs = _hs(spectra.jonswap(omega, 10.0, 100e3), omega)
+    assert hs == pytest.approx(1.62, abs=0.01)
+
+
+@pytest.mark.parametrize("u10", [8.0, 25.0])
+def test_jonswap_stops_growing_at_full_development(u10):
+    """The cap is the fetch where the printed peak law reaches the PM peak; there the energy
+    law's Hs is within 0.5 % of PM's 0.2202·U10²/g, and longer fetches change nothing."""
+    wp_pm = _pm_peak(u10)
+    x_cap = (2 * math.pi * 3.5 * G / (u10 * wp_pm)) ** (1 / 0.33)
+    cap = x_cap * u10**2 / G
+    omega = np.linspace(1e-3, 60 * wp_pm, 600001)
+    at_cap = spectra.jonswap(omega, u10, cap * (1 - 1e-13))
+    for fetch in (2 * cap, 1e7):
+        np.testing.assert_allclose(spectra.jonswap(omega, u10, fetch), at_cap, rtol=1e-9)
+    hs = _hs(at_cap, omega)
+    print(f"U10 {u10}: cap x = {x_cap:.0f}, Hs {hs:.3f} m, PM {0.2202 * u10**2 / G:.3f} m")
+    assert hs == pytest.approx(_energy_law_hs(u10, cap), rel=0.005)
+    assert hs == pytest.approx(0.2202 * u10**2 / G, rel=0.005)
+    assert spectra.jonswap_parameters(u10, 1e7)[1] == pytest.approx(wp_pm, rel=1e-12)
+
+
+@pytest.mark.parametrize("fetch", [5e3, 50e3, 1e7])
+def test_alpha_fit_keeps_the_old_parameter_fits(fetch):
+    """ "alpha_fit": α = 0.076·x̃^−0.22, ω_p = 22·(g²/(U10·F))^(1/3) (Horvath 2015), capped
+    where that peak reaches PM's, and the JONSWAP shape written out here."""
     u = 10.0
-    a1, w1 = spectra.jonswap_parameters(u, 1e6)
-    a2, w2 = spectra.jonswap_parameters(u, 1e7)
-    assert (a1, w1) == (a2, w2)
-    # ...at the PM peak frequency
-    pm = spectra.peak_frequency(OceanParams(spectrum="pierson_moskowitz", wind_speed=u))
-    assert w1 == pytest.approx(pm, rel=1e-9)
+    wp_pm = _pm_peak(u)
+    fetch_cap = (22 * G / (u * wp_pm)) ** 3 * u**2 / G
+    f = min(fetch, fetch_cap)
+    alpha, wp = 0.076 * (G * f / u**2) ** -0.22, 22 * (G**2 / (u * f)) ** (1 / 3)
+    got = spectra.jonswap_parameters(u, fetch, "alpha_fit")
+    assert got == pytest.approx((alpha, wp), rel=1e-12)
+    omega = np.linspace(0.05, 10.0, 2001)
+    sigma = np.where(omega <= wp, 0.07, 0.09)
+    expected = (
+        alpha
+        * G**2
+        * omega**-5
+        * np.exp(-1.25 * (wp / omega) ** 4)
+        * 3.3 ** np.exp(-((omega - wp) ** 2) / (2 * sigma**2 * wp**2))
+    )
+    got = spectra.jonswap(omega, u, fetch, normalisation="alpha_fit")
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    p = OceanParams(wind_speed=u, fetch=fetch, jonswap_normalisation="alpha_fit")
+    np.testing.assert_array_equal(spectra.frequency_spectrum(p, omega), got)
+
+
+def test_tma_scales_the_same_jonswap():
+    omega = np.linspace(0.05, 10, 500)
+    phi = spectra.kitaigorodskii(omega, 4.0)
+    for norm in spectra.JONSWAP_NORMALISATIONS:
+        j = spectra.jonswap(omega, 9.0, 30e3, normalisation=norm)
+        np.testing.assert_array_equal(
+            spectra.tma(omega, 9.0, 30e3, 4.0, normalisation=norm), j * phi
+        )
+        p = OceanParams(spectrum="tma", wind_speed=9.0, fetch=30e3, depth=4.0)
+        p = OceanParams.from_dict({**p.to_dict(), "jonswap_normalisation": norm})
+        np.testing.assert_array_equal(spectra.frequency_spectrum(p, omega), j * phi)
+
+
+def test_bad_jonswap_arguments_are_refused():
+    omega = np.linspace(0.1, 3, 5)
+    with pytest.raises(ValueError, match=r"normalisation = 'alpha' is not one of energy_law"):
+        spectra.jonswap(omega, 10.0, 1e5, normalisation="alpha")
+    with pytest.raises(ValueError, match=r"gamma = 0.5 is outside the allowed range \[1, inf\)"):
+        spectra.tma(omega, 0.0, 1e5, 5.0, gamma=0.5)
+    with pytest.raises(ValueError, match=r"^jonswap_normalisation = 'fit' .*energy_law, alpha_fit"):
+        OceanParams(jonswap_normalisation="fit")
+    assert OceanParams().jonswap_normalisation == "energy_law"
 
 
 @pytest.mark.parametrize("name", ["pierson_moskowitz", "jonswap", "phillips"])

@@ -91,20 +91,9 @@ def test_shortest_and_longest_fetch(fetch):
     p = OceanParams(spectrum="jonswap", wind_speed=u, fetch=fetch, tile_size=50.0, resolution=RES)
     _check_fft(p, t=1.0)
     w, _ = _check_gerstner(p, t=1.0)
-    # JONSWAP written out: α = 0.076 x^-0.22, ω_p = 22 (g/U) x^(-1/3), x = gF/U² capped at full
-    # development, integrated here on a fine linear grid.
-    x = min(G * fetch / u**2, spectra.FULLY_DEVELOPED_FETCH)
-    alpha, wp = 0.076 * x**-0.22, 22 * G / u * x ** (-1 / 3)
-    omega = np.linspace(wp / 10, wp * 60, 400001)
-    sigma = np.where(omega <= wp, 0.07, 0.09)
-    s = (
-        alpha
-        * G**2
-        * omega**-5.0
-        * np.exp(-1.25 * (wp / omega) ** 4)
-        * 3.3 ** np.exp(-((omega - wp) ** 2) / (2 * sigma**2 * wp**2))
-    )
-    hs = 4 * math.sqrt(np.sum(s) * (omega[1] - omega[0]))
+    # JONSWAP's energy law Hs = 0.0016·sqrt(x)·U²/g, x = gF/U² capped at full development.
+    x = min(G * fetch / u**2, spectra.FULLY_DEVELOPED_FETCH["energy_law"])
+    hs = 0.0016 * math.sqrt(x) * u**2 / G
     assert 4 * math.sqrt(np.sum(w.amplitude**2) / 2) == pytest.approx(hs, rel=0.01)
 
 

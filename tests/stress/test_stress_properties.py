@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, foam
+from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, foam, spectra
 from ocean_gerstner.core.params import SPECTRA
 from ocean_gerstner.core.spreading import SPREADINGS
 
@@ -33,6 +33,7 @@ params_strategy = st.builds(
     resolution=st.sampled_from([16, 32, 48, 64]),
     choppiness=st.floats(0.0, 10.0),
     seed=st.integers(0, 2**32 - 1),
+    jonswap_normalisation=st.sampled_from(spectra.JONSWAP_NORMALISATIONS),
 )
 times = st.one_of(st.just(0.0), st.floats(0.0, 1e8))
 

@@ -4,6 +4,7 @@ import dataclasses
 import math
 import numbers
 
+from .spectra import JONSWAP_NORMALISATIONS
 from .spreading import SPREADINGS
 
 SPECTRA = ("phillips", "pierson_moskowitz", "jonswap", "tma")
@@ -21,7 +22,11 @@ _FLOAT_RANGES = {
     "choppiness": (0.0, 10.0),
 }
 _INT_RANGES = {"resolution": (MIN_RESOLUTION, MAX_RESOLUTION), "seed": (0, 2**32 - 1)}
-_CHOICES = {"spectrum": SPECTRA, "spreading": SPREADINGS}
+_CHOICES = {
+    "spectrum": SPECTRA,
+    "spreading": SPREADINGS,
+    "jonswap_normalisation": JONSWAP_NORMALISATIONS,
+}
 
 
 def _check_float(name, value):
@@ -72,6 +77,8 @@ class OceanParams:
     resolution: int = 256
     choppiness: float = 1.0
     seed: int = 0
+    # JONSWAP's (and TMA's) energy: the measured energy–fetch law, or the α fit (spectra.py).
+    jonswap_normalisation: str = "energy_law"
 
     def __post_init__(self):
         for f in dataclasses.fields(self):

@@ -4,6 +4,9 @@ All frequency spectra share Phillips' saturation range α·g²·ω⁻⁵ above t
 how they shape the peak. Wind speed is U10; Pierson–Moskowitz was fitted to U19.5 = 1.026·U10.
 """
 
+import functools
+import math
+
 import numpy as np
 
 from . import dispersion, spreading
@@ -13,14 +16,21 @@ PM_ALPHA = 0.0081
 PM_BETA = 0.74
 U19_5_PER_U10 = 1.026
 JONSWAP_GAMMA = 3.3
-# JONSWAP's fetch laws describe growing seas. At the dimensionless fetch g·F/U10² where their
-# peak frequency reaches Pierson–Moskowitz's (fully developed) the sea stops growing; longer
-# fetches are treated as that one. There JONSWAP's own Hs fetch law gives 0.0016·sqrt(x̄)·U²/g
-# = 0.209 U²/g ≈ PM's 0.220, but the spectrum of its parameter fits (α, ω_p, γ = 3.3, as the
-# design card specifies) integrates to ≈ 0.285 U²/g: the two JONSWAP fits disagree by ~35 % in
-# Hs; we synthesise the spectrum, and test it against its own integral.
+JONSWAP_NORMALISATIONS = ("energy_law", "alpha_fit")
 _PM_PEAK = (0.8 * PM_BETA) ** 0.25  # ω_p·U19.5/g of the PM spectrum (dS/dω = 0)
-FULLY_DEVELOPED_FETCH = (22.0 * U19_5_PER_U10 / _PM_PEAK) ** 3  # ≈ 1.7e4
+# JONSWAP's fetch laws (Hasselmann et al. 1973) in x̃ = g·F/U10², as ω_p·U10/g = c·x̃^−e:
+# "energy_law" takes their printed peak law f_p = 3.5·(g/U10)·x̃^−0.33 and energy law
+# m0 = 1.6e-7·U10⁴·x̃/g², the shape scaled to that m0; "alpha_fit" is the form of Horvath (2015)
+# and real-time engines, ω_p = 22·(g²/(U10·F))^(1/3) with α = 0.076·x̃^−0.22, whose integral
+# gives 10–35 % more Hs than the measured law (30 % at full development).
+_PEAK_LAWS = {"energy_law": (2.0 * math.pi * 3.5, 0.33), "alpha_fit": (22.0, 1.0 / 3.0)}
+# Full development: a sea stops growing where its peak law reaches Pierson–Moskowitz's peak; x̃
+# is capped there for the peak and the energy alike (one fetch, one sea). The energy law then
+# gives Hs = 0.0016·sqrt(x̃)·U10²/g = 0.219·U10²/g, 0.4 % below PM's 0.2202 (where it would
+# reach PM's Hs the peak law is 0.3 % below PM's peak): the laws meet PM together.
+FULLY_DEVELOPED_FETCH = {
+    name: (c * U19_5_PER_U10 / _PM_PEAK) ** (1.0 / e) for name, (c, e) in _PEAK_LAWS.items()
+}  # ≈ 1.88e4 (energy_law), 1.70e4 (alpha_fit)
 # Below this U10 (m/s) the sea is calm (S = 0): its Hs would be < 1e-13 m, and ω_p ∝ g/U and
 # U² would overflow and underflow for the subnormal speeds the accepted range [0, 60] allows.
 CALM_WIND = 1e-6
@@ -49,26 +59,56 @@ def pierson_moskowitz(omega, wind_speed):
     return _saturation_range(omega, PM_ALPHA, lambda w: PM_BETA * (omega0 / w) ** 4)
 
 
-def jonswap_parameters(wind_speed, fetch):
-    """(α, ω_p) of JONSWAP (Hasselmann et al. 1973) for U10 and fetch in metres:
-    α = 0.076·x̄^−0.22, ω_p = 22·(g²/(U10·F))^(1/3), with x̄ = g·F/U10² capped at full development."""
-    x = min(GRAVITY * fetch / wind_speed**2, FULLY_DEVELOPED_FETCH)
-    alpha = 0.076 * x**-0.22
-    omega_p = 22.0 * GRAVITY / wind_speed * x ** (-1.0 / 3.0)
-    return alpha, omega_p
+def _check_jonswap(gamma, normalisation):
+    if normalisation not in _PEAK_LAWS:
+        raise ValueError(
+            f"normalisation = {normalisation!r} is not one of {', '.join(JONSWAP_NORMALISATIONS)}"
+        )
+    if not (math.isfinite(gamma) and gamma >= 1.0):
+        raise ValueError(f"gamma = {gamma!r} is outside the allowed range [1, inf), finite")
 
 
-def jonswap(omega, wind_speed, fetch, gamma=JONSWAP_GAMMA):
+def _peak_shape(omega, omega_p, gamma):
+    """γ^r, r = exp(−(ω−ω_p)²/(2σ²ω_p²)), σ = 0.07 at and below the peak, 0.09 above."""
+    sigma = np.where(omega <= omega_p, 0.07, 0.09)
+    return gamma ** np.exp(-((omega - omega_p) ** 2) / (2.0 * sigma**2 * omega_p**2))
+
+
+@functools.lru_cache(maxsize=16)
+def _shape_integral(gamma):
+    """∫ x⁻⁵·exp(−5/4·x⁻⁴)·γ^r(x) dx over x = ω/ω_p > 0: m0 = α·g²·ω_p⁻⁴ times this. Trapezoid in
+    ln x from 0.3 (the integrand < 1e-60 below) to 1e3 (the x⁻⁵ tail beyond holds < 1e-12),
+    accurate to ~1e-8 (γ = 1 gives 1/5 exactly)."""
+    x = np.geomspace(0.3, 1e3, 40001)
+    f = x**-4.0 * np.exp(-1.25 * x**-4.0) * _peak_shape(x, 1.0, gamma)  # x·integrand: d(ln x)
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(np.log(x))))
+
+
+def jonswap_parameters(wind_speed, fetch, normalisation="energy_law", gamma=JONSWAP_GAMMA):
+    """(α, ω_p) of JONSWAP for U10 (m/s, > 0) and fetch (m), x̃ = g·F/U10² capped at full
+    development (see _PEAK_LAWS, FULLY_DEVELOPED_FETCH). "energy_law": ω_p = 2π·3.5·(g/U10)·
+    x̃^−0.33 and α such that the spectrum's m0 is 1.6e-7·U10⁴·x̃/g²; "alpha_fit":
+    ω_p = 22·(g/U10)·x̃^(−1/3), α = 0.076·x̃^−0.22."""
+    _check_jonswap(gamma, normalisation)
+    x = min(GRAVITY * fetch / wind_speed**2, FULLY_DEVELOPED_FETCH[normalisation])
+    c, e = _PEAK_LAWS[normalisation]
+    omega_p = c * GRAVITY / wind_speed * x**-e
+    if normalisation == "alpha_fit":
+        return 0.076 * x**-0.22, omega_p
+    m0 = 1.6e-7 * wind_speed**4 * x / GRAVITY**2
+    return m0 * omega_p**4 / (GRAVITY**2 * _shape_integral(float(gamma))), omega_p
+
+
+def jonswap(omega, wind_speed, fetch, gamma=JONSWAP_GAMMA, normalisation="energy_law"):
     """JONSWAP: α g² ω⁻⁵ exp(−5/4 (ω_p/ω)⁴) · γ^r, r = exp(−(ω−ω_p)²/(2σ²ω_p²)),
-    σ = 0.07 below the peak and 0.09 above."""
+    σ = 0.07 below the peak and 0.09 above; α and ω_p from jonswap_parameters."""
     omega = np.asarray(omega, dtype=np.float64)
     if wind_speed < CALM_WIND:
+        _check_jonswap(gamma, normalisation)
         return np.zeros_like(omega)
-    alpha, wp = jonswap_parameters(wind_speed, fetch)
+    alpha, wp = jonswap_parameters(wind_speed, fetch, normalisation, gamma)
     base = _saturation_range(omega, alpha, lambda w: 1.25 * (wp / w) ** 4)
-    sigma = np.where(omega <= wp, 0.07, 0.09)
-    r = np.exp(-((omega - wp) ** 2) / (2.0 * sigma**2 * wp**2))
-    return base * gamma**r
+    return base * _peak_shape(omega, wp, gamma)
 
 
 def kitaigorodskii(omega, depth):
@@ -89,9 +129,9 @@ def kitaigorodskii(omega, depth):
     return np.where(pos, np.tanh(kh) ** 2 / (1.0 + ratio), 0.0)
 
 
-def tma(omega, wind_speed, fetch, depth, gamma=JONSWAP_GAMMA):
-    """TMA (Bouws et al. 1985): JONSWAP × Kitaigorodskii's depth factor."""
-    return jonswap(omega, wind_speed, fetch, gamma) * kitaigorodskii(omega, depth)
+def tma(omega, wind_speed, fetch, depth, gamma=JONSWAP_GAMMA, normalisation="energy_law"):
+    """TMA (Bouws et al. 1985): the deep-water JONSWAP × Kitaigorodskii's depth factor."""
+    return jonswap(omega, wind_speed, fetch, gamma, normalisation) * kitaigorodskii(omega, depth)
 
 
 def phillips(omega, wind_speed):
@@ -113,7 +153,8 @@ def peak_frequency(params):
         return _PM_PEAK * GRAVITY / (U19_5_PER_U10 * u)
     if params.spectrum == "phillips":
         return 0.8**0.25 * GRAVITY / u
-    return jonswap_parameters(u, params.fetch)[1]  # jonswap; TMA keeps JONSWAP's peak
+    # jonswap; TMA keeps JONSWAP's peak
+    return jonswap_parameters(u, params.fetch, params.jonswap_normalisation)[1]
 
 
 def frequency_spectrum(params, omega):
@@ -121,10 +162,11 @@ def frequency_spectrum(params, omega):
     name, u = params.spectrum, params.wind_speed
     if name == "pierson_moskowitz":
         return pierson_moskowitz(omega, u)
+    norm = params.jonswap_normalisation
     if name == "jonswap":
-        return jonswap(omega, u, params.fetch)
+        return jonswap(omega, u, params.fetch, normalisation=norm)
     if name == "tma":
-        return tma(omega, u, params.fetch, params.depth)
+        return tma(omega, u, params.fetch, params.depth, normalisation=norm)
     return phillips(omega, u)
 
 
