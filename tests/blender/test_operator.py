@@ -107,7 +107,7 @@ def test_positions_after_frame_set_equal_the_core(scene, model):
         want_pos, want_normal = _core_expectation(s, rest, frame / fps)
         got = positions(obj)
         scale = np.abs(want_pos[:, 2]).max()
-        assert scale > 0.05  # a real sea, not a flat plane
+        assert scale > 0.02  # a real sea, not a flat plane (the report's waves are centimetres)
         np.testing.assert_allclose(got, want_pos, rtol=0, atol=1e-5 * 150 + 1e-4 * scale)
         got_normal = attribute(obj, "ocean_normal", 3)
         np.testing.assert_allclose(got_normal, want_normal, rtol=0, atol=2e-4)

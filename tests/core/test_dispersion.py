@@ -10,10 +10,10 @@ G = 9.80665  # standard gravity, m/s²
 
 
 def test_one_standard_gravity_and_the_reports_own():
-    from ocean_gerstner.core import gerstner
+    from ocean_gerstner.core import report_waves
 
     assert dispersion.GRAVITY == 9.80665
-    assert gerstner.REPORT_GRAVITY == 9.81  # the report's scene keeps its printed value
+    assert report_waves.REPORT_GRAVITY == 9.81  # the report's scene keeps its printed value
 
 
 def test_deep_and_shallow_limits():

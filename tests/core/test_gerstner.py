@@ -1,4 +1,4 @@
-"""Gerstner wave sets: no loops under the steepness bound, the report's equation, periodicity,
+"""Gerstner wave sets: no loops under the steepness bound, periodicity,
 exact normals, spectral calibration."""
 
 import math
@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from ocean_gerstner.core import OceanParams, WaveSet, dispersion, spectra
-from ocean_gerstner.core.gerstner import REPORT_GRAVITY, REPORT_KAPPA, REPORT_WAVES
 
 G = 9.80665  # standard gravity, m/s²
 
@@ -42,30 +41,6 @@ def test_random_wave_sets_with_bounded_steepness_never_loop():
         w = WaveSet(a, k, np.sqrt(G * kn), rng.uniform(0, 6.28, m), q)
         jac = w.evaluate(rng.uniform(-50, 50, (20000, 2)), rng.uniform(0, 100), "jacobian")
         assert jac["jacobian"].min() >= (1 - w.steepness_sum) ** 2 - 1e-12
-
-
-def test_seed_report_is_the_reports_equation():
-    # Eq. (2.2.2) as printed in the report (GPU Gems 1, eq. 9, z up), written out here:
-    # P = (x + Σ Q_i A_i D_i.x cos(w_i D_i·(x, y) + φ_i t), y + Σ ..., Σ A_i sin(...)),
-    # w_i = 2π/L_i, φ_i = speed_i·w_i, Q_i = κ/(w_i A_i · 4).
-    w_set = WaveSet.seed_report()
-    rng = np.random.default_rng(1)
-    pts = rng.uniform(-40, 40, (500, 2))
-    for t in (0.0, 1.7, 40.0):
-        expected = np.zeros((500, 3))
-        for amp, length, deg in REPORT_WAVES:
-            w = 2 * math.pi / length
-            phi = math.sqrt(REPORT_GRAVITY * length / (2 * math.pi)) * w
-            q = REPORT_KAPPA / (w * amp * 4)
-            d = np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
-            arg = w * (pts @ d) + phi * t
-            expected[:, 0] += q * amp * d[0] * np.cos(arg)
-            expected[:, 1] += q * amp * d[1] * np.cos(arg)
-            expected[:, 2] += amp * np.sin(arg)
-        got = w_set.evaluate(pts, t, ("displacement",))["displacement"]
-        np.testing.assert_allclose(got, expected, atol=1e-12)
-    assert len(w_set) == 4
-    assert w_set.steepness_sum == pytest.approx(REPORT_KAPPA)
 
 
 def test_single_wave_is_time_periodic_and_travels_along_k():

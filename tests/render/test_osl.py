@@ -136,7 +136,8 @@ def _plane(scene, size, n, material):
 
 def _waves():
     return {
-        "seed_report": WaveSet.seed_report(),
+        # Froude-scaled 20×: the printed waves are centimetres, too small for these planes.
+        "seed_report": WaveSet.seed_report(scale=20.0),
         "jonswap_32": WaveSet.from_spectrum(OceanParams(wind_speed=8.0), count=32),
     }
 
@@ -418,7 +419,7 @@ def test_true_displacement_moves_the_mesh_as_the_core_does(scene, tmp_path):
     triangles of leg h, h²/4 · max|∇²D| ≤ h²/4 · Σ |k|² A (Q·A horizontally)."""
     from ocean_gerstner.blender import osl
 
-    waves = WaveSet.seed_report()
+    waves = WaveSet.seed_report(scale=20.0)  # metres, not the printed centimetres
     size, n, res = 40.0, 161, 48
     _cycles(scene, (res, res), samples=1)
     _top_view(scene, 0.8 * size)  # keep the displaced edges out of view

@@ -9,24 +9,11 @@ import numpy as np
 
 from . import checks, dispersion, phase, spectra, spreading
 from .fft_ocean import unit_vectors
+from .report_waves import ReportWaves
 
 FIELDS = ("displacement", "normal", "tangent", "binormal", "jacobian")
 MAX_WAVES = 4096
 _CHUNK = 8192  # points per block: bounds the (points × waves) temporaries to a few MB
-
-# The report's four-wave set in its own convention (GPU Gems 1, ch. 1, z up): amplitude A (m),
-# wavelength L (m), direction D (degrees from +x); frequency w = 2π/L, phase constant φ = speed·w
-# with the deep-water speed sqrt(g·L/2π), Q_i = κ/(w_i·A_i·4), κ = 0.2. The formulas, κ and g
-# are the report's; its eq. (3.0.1) numbers were not available to us, so these four (A, L, D)
-# stand in for them: replace them here when the printed values are at hand.
-REPORT_KAPPA = 0.2
-REPORT_GRAVITY = 9.81
-REPORT_WAVES = (
-    (0.40, 32.0, 0.0),
-    (0.25, 18.0, 35.0),
-    (0.15, 10.0, -30.0),
-    (0.08, 5.0, 65.0),
-)
 
 
 class WaveSet:
@@ -104,17 +91,12 @@ class WaveSet:
         q_i = np.where(ka > 0, q / (np.where(ka > 0, ka, 1.0) * count), 0.0)
         return cls(amplitude, wavevector, omega, rng.random(count) * phase.TWO_PI, q_i)
 
-    @classmethod
-    def seed_report(cls):
-        """The report's four-wave set (REPORT_WAVES, see there) with κ = 0.2. The report writes
-        z = Σ A sin(w D·x + φt), x + Σ Q A D cos(w D·x + φt): in this class's form that is
-        k = −w·D, ω = φ, phase = π/2 (its waves travel towards −D)."""
-        a, length, deg = (np.array(c, dtype=np.float64) for c in zip(*REPORT_WAVES, strict=True))
-        w = 2.0 * np.pi / length
-        d = np.stack([np.cos(np.radians(deg)), np.sin(np.radians(deg))], axis=-1)
-        phi = np.sqrt(REPORT_GRAVITY * length / (2.0 * np.pi)) * w
-        q = REPORT_KAPPA / (w * a * len(a))
-        return cls(a, -w[:, None] * d, phi, np.full(len(a), np.pi / 2.0), q)
+    @staticmethod
+    def seed_report(scale=1.0):
+        """The report's four-wave scene, eq. (3.0.1), with its printed formulas, at an optional
+        Froude scale: a report_waves.ReportWaves (same evaluate, at and len as a WaveSet, plus
+        the printed N, B, T; its WaveSet-form columns feed code written for WaveSet's)."""
+        return ReportWaves(scale)
 
     def evaluate(self, points_xy, t, fields=FIELDS, dtype=np.float64):
         """Fields at (M, 2) rest points and time t: "displacement" (M, 3) m, unit "normal",
