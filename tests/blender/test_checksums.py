@@ -19,25 +19,27 @@ FRAMES = (1, 100)
 
 # (preset, model) -> sha256 prefix of positions, normals, foam and the floor's caustic image (where
 # there is a floor) at frames 1 and 100.
+# Re-pinned: the formula changes of issue 11 (g = 9.80665, JONSWAP's energy law, the exact TMA
+# depth factor, Donelan–Banner's β, the report's printed waves) and the presets' new tiles.
 PINNED = {
-    ("calm_lake", "FFT"): "bf03cb81cb936a28",
-    ("calm_lake", "GERSTNER"): "3b572e35e8311042",
-    ("calm_lake", "SEED_REPORT"): "60969767fbcd2461",
-    ("moderate_sea", "FFT"): "f8620768a01776ca",
-    ("moderate_sea", "GERSTNER"): "9e85d2dc69810b9e",
-    ("moderate_sea", "SEED_REPORT"): "99369d8abd0b8e4d",
-    ("north_atlantic_storm", "FFT"): "4f1ab8cf33b2a940",
-    ("north_atlantic_storm", "GERSTNER"): "1eab987c919d95f5",
-    ("north_atlantic_storm", "SEED_REPORT"): "f36a57cbea57188b",
-    ("seed_report", "FFT"): "ac9d48ea9d2a79b4",
-    ("seed_report", "GERSTNER"): "2a3e8fc19ff8dbaa",
-    ("seed_report", "SEED_REPORT"): "e796ff7bfb771d04",
-    ("shallow_lagoon", "FFT"): "0b347aa845742013",
-    ("shallow_lagoon", "GERSTNER"): "5518ca39f112de67",
-    ("shallow_lagoon", "SEED_REPORT"): "bc8eb5329acc9823",
-    ("tropical_swell", "FFT"): "1aae6016a24aaf5a",
-    ("tropical_swell", "GERSTNER"): "db55c351a3ae5ead",
-    ("tropical_swell", "SEED_REPORT"): "ecf1a27c57bfc33c",
+    ("calm_lake", "FFT"): "98f06e74f6acddcf",
+    ("calm_lake", "GERSTNER"): "48a8aad9a7b876e3",
+    ("calm_lake", "SEED_REPORT"): "896d7ff8f73da8e6",
+    ("moderate_sea", "FFT"): "9d732d98f54f65b7",
+    ("moderate_sea", "GERSTNER"): "aaf7d4c8e0603252",
+    ("moderate_sea", "SEED_REPORT"): "039b730b63ac594f",
+    ("north_atlantic_storm", "FFT"): "6ec53b06665edf11",
+    ("north_atlantic_storm", "GERSTNER"): "aa1ccb879c6d998b",
+    ("north_atlantic_storm", "SEED_REPORT"): "c3bef04efbf2fae3",
+    ("seed_report", "FFT"): "6dc4c4640acaebbd",
+    ("seed_report", "GERSTNER"): "5926f343126cd728",
+    ("seed_report", "SEED_REPORT"): "724aca34fb8b019d",
+    ("shallow_lagoon", "FFT"): "611327c84b842dd4",
+    ("shallow_lagoon", "GERSTNER"): "94a05279c3f155db",
+    ("shallow_lagoon", "SEED_REPORT"): "8de1f05e76efdb31",
+    ("tropical_swell", "FFT"): "474b4b5de622c466",
+    ("tropical_swell", "GERSTNER"): "91d0241003e48ee5",
+    ("tropical_swell", "SEED_REPORT"): "63aa70e05e49d011",
 }
 
 
