@@ -26,6 +26,7 @@ def ocean_params(s, render=False):
         int(s.render_resolution if render else s.resolution),
         float(s.choppiness),
         int(s.seed),
+        s.jonswap_normalisation,
     )
 
 
@@ -42,6 +43,7 @@ def _params(
     resolution,
     choppiness,
     seed,
+    jonswap_normalisation,
 ):
     return OceanParams(
         spectrum=spectrum,
@@ -55,6 +57,7 @@ def _params(
         resolution=resolution,
         choppiness=choppiness,
         seed=seed,
+        jonswap_normalisation=jonswap_normalisation,
     )
 
 

@@ -39,9 +39,9 @@ def test_every_ranged_property_has_the_core_limits_and_default(addon):
         checked.append(name)
     print(f"{len(checked)} properties match core.ranges: {', '.join(checked)}")
     # Every engine setting of OceanParams except the FFT resolution enum is a ranged property.
-    from ocean_gerstner.core import OceanParams
+    from ocean_gerstner.core import OceanParams, params
 
-    numeric = {f.name for f in dataclasses.fields(OceanParams)} - {"spectrum", "spreading"}
+    numeric = {f.name for f in dataclasses.fields(OceanParams)} - set(params.CHOICES)
     assert numeric - {"resolution"} <= set(checked)
 
 
@@ -88,6 +88,14 @@ def test_every_fft_resolution_offered_is_one_the_core_takes(addon):
     for name in ("resolution", "render_resolution"):
         for item in props[name].enum_items:
             assert OceanParams(resolution=int(item.identifier)).resolution == int(item.identifier)
+
+
+def test_the_choice_enums_offer_the_core_choices(addon):
+    from ocean_gerstner.core import params
+
+    props = _properties()
+    for name, choices in params.CHOICES.items():
+        assert tuple(i.identifier for i in props[name].enum_items) == tuple(choices), name
 
 
 def test_the_model_enum_is_the_registry(addon):

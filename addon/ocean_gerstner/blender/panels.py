@@ -48,6 +48,7 @@ class _Main:
         sub = col.column()
         sub.enabled = s.spectrum in {"jonswap", "tma"}
         sub.prop(s, "fetch")
+        sub.prop(s, "jonswap_normalisation")
         row = col.row(heading="Depth")
         row.prop(s, "use_finite_depth", text="")
         sub = row.row()

@@ -34,6 +34,19 @@ SPREADINGS = (
     ("hasselmann", "Hasselmann", "Frequency-dependent spreading of Hasselmann et al. (1980)"),
     ("donelan_banner", "Donelan-Banner", "sech² spreading of Donelan, Hamilton and Hui / Banner"),
 )
+JONSWAP_NORMALISATIONS = (
+    (
+        "energy_law",
+        "Energy Law",
+        "JONSWAP's measured energy-fetch law, Hs = 0.0016·sqrt(gF/U²)·U²/g",
+    ),
+    (
+        "alpha_fit",
+        "Alpha Fit",
+        "The alpha = 0.076·(gF/U²)^-0.22 fit of real-time engines (Horvath "
+        "2015): 10-35 % more Hs than the measured law",
+    ),
+)
 _SIZES = (32, 64, 128, 256, 512, 1024)
 FFT_RESOLUTIONS = tuple((str(n), f"{n}²", f"FFT tile of {n} × {n} samples") for n in _SIZES)
 FRESNEL_MODES = (
@@ -91,6 +104,13 @@ class OceanSettings(bpy.types.PropertyGroup):
         description="Distance over which the wind has blown (m); JONSWAP and TMA",
         unit="LENGTH",
         **_limits("fetch"),
+    )
+    jonswap_normalisation: EnumProperty(
+        name="JONSWAP Energy",
+        items=JONSWAP_NORMALISATIONS,
+        default="energy_law",
+        description="How JONSWAP and TMA set the energy of a fetch-limited sea",
+        update=_changed,
     )
     use_finite_depth: BoolProperty(
         name="Finite Depth",

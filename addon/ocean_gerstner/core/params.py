@@ -4,12 +4,17 @@ import dataclasses
 import math
 
 from . import ranges
+from .spectra import JONSWAP_NORMALISATIONS
 from .spreading import SPREADINGS
 
 SPECTRA = ("phillips", "pierson_moskowitz", "jonswap", "tma")
 MIN_RESOLUTION = ranges.RANGES["resolution"].low
 MAX_RESOLUTION = ranges.RANGES["resolution"].high
-_CHOICES = {"spectrum": SPECTRA, "spreading": SPREADINGS}
+CHOICES = {
+    "spectrum": SPECTRA,
+    "spreading": SPREADINGS,
+    "jonswap_normalisation": JONSWAP_NORMALISATIONS,
+}
 
 
 def check_resolution(value, name="resolution"):
@@ -23,8 +28,8 @@ def check_resolution(value, name="resolution"):
 
 
 def _check_choice(name, value):
-    if value not in _CHOICES[name]:
-        raise ValueError(f"{name} = {value!r} is not one of {', '.join(_CHOICES[name])}")
+    if value not in CHOICES[name]:
+        raise ValueError(f"{name} = {value!r} is not one of {', '.join(CHOICES[name])}")
     return value
 
 
@@ -46,13 +51,15 @@ class OceanParams:
     resolution: int = ranges.default("resolution")
     choppiness: float = ranges.default("choppiness")
     seed: int = ranges.default("seed")
+    # JONSWAP's (and TMA's) energy: the measured energy–fetch law, or the α fit (spectra.py).
+    jonswap_normalisation: str = "energy_law"
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name == "resolution":
                 value = check_resolution(value)
-            elif f.name in _CHOICES:
+            elif f.name in CHOICES:
                 value = _check_choice(f.name, value)
             else:
                 value = ranges.check(f.name, value)
