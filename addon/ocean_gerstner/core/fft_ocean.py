@@ -67,7 +67,9 @@ class FFTOcean:
     """An FFT ocean for one OceanParams. Everything that depends only on the parameters (wave
     numbers, ω(k), h̃0) is built here once; evaluate(t) only does phases and inverse FFTs."""
 
-    def __init__(self, params, memory_budget=DEFAULT_MEMORY_BUDGET):
+    def __init__(self, params, memory_budget=DEFAULT_MEMORY_BUDGET, band=None):
+        """`band` = (k_min, k_max) rad/m keeps only the modes with k_min ≤ |k| < k_max (one
+        cascade of a larger sea, see cascades.py); None keeps every mode the grid holds."""
         n, size = params.resolution, params.tile_size
         need = estimate_memory(n, FIELDS, params.choppiness > 0)
         if need > memory_budget:
@@ -87,6 +89,8 @@ class FFTOcean:
         # The Nyquist modes are their own mirror image on the grid: they cannot travel, and their
         # derivatives are not representable. Drop them with k = 0.
         keep = (k > 0) & (mx != -n // 2) & (my != n // 2)
+        if band is not None:
+            keep &= (k >= band[0]) & (k < band[1])
 
         amp = np.sqrt(spectra.wavevector_spectrum(params, kx, ky)) * dk * 0.5 * keep
         amp_mirror = np.sqrt(spectra.wavevector_spectrum(params, -kx, -ky)) * dk * 0.5 * keep
