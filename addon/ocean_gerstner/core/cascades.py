@@ -390,7 +390,8 @@ def visible_cascades(bands, spacing):
     with a wave longer than 2·spacing, i.e. k_min < π/spacing (the largest always). The others'
     waves are all shorter than what the mesh or pixel resolves: skip them there (their slope
     variance belongs in the roughness, see slopes.py)."""
-    s = float(spacing)
+    ok = isinstance(spacing, (int, float, np.number)) and not isinstance(spacing, bool)
+    s = float(spacing) if ok else math.nan
     if not (math.isfinite(s) and s > 0):
         raise ValueError(f"spacing = {spacing!r} is outside the allowed range (0, inf) metres")
     return tuple(c for c, (k_min, _) in enumerate(bands) if c == 0 or k_min < math.pi / s)
@@ -459,8 +460,8 @@ class CascadeSampler:
             bad = np.flatnonzero(~(np.isfinite(fp) & (fp > 0)))
             if bad.size:
                 raise ValueError(
-                    f"footprint = {fp[bad[0]]!r} (point {bad[0]}) is outside the allowed range "
-                    f"(0, inf) metres"
+                    f"footprint = {float(fp[bad[0]])!r} (point {bad[0]}) is outside the allowed "
+                    f"range (0, inf) metres"
                 )
             active = [None] + [np.flatnonzero(k_min < math.pi / fp) for k_min, _ in ocean.bands[1:]]
         self._parts = []
