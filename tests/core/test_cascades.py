@@ -383,6 +383,18 @@ def test_the_largest_tile_spans_at_least_8_peak_wavelengths(p):
     assert np.all(calm.sample(np.zeros((4, 2)), 1.0)["displacement"] == 0)
 
 
+def test_user_sizes_are_kept():
+    p = PARAMS["jonswap_deep"]
+    one = CascadeOcean(p, sizes=900.0)
+    assert one.sizes[0] == 900.0
+    assert one.sizes[0] / one.sizes[1] == pytest.approx(2 + (1 + math.sqrt(5)) / 2)
+    assert one.sizes[1] / one.sizes[2] == pytest.approx(3 + 1 / math.sqrt(2))
+    given = CascadeOcean(p, sizes=(700.0, 150.0, 40.0))
+    assert given.sizes == (700.0, 150.0, 40.0)
+    # A band starts on ring 8.4 of its own tile.
+    assert given.bands[1][0] * 150.0 / (2 * math.pi) == pytest.approx(8.4)
+
+
 def _correlation_one_tile_apart(sample, size, seed=0):
     """Height correlation between points one `size` apart along x and y, over 4×4 tiles."""
     pts = np.random.default_rng(seed).uniform(0, 4 * size, (30000, 2))

@@ -144,6 +144,21 @@ def test_the_rendered_mss_is_cox_munk_s_from_1_m_to_10_km(spectrum, u10):
     assert geometry[0] < 0.2 * roughness[0]
 
 
+def test_a_detail_normal_map_moves_slope_from_the_roughness_into_the_texture():
+    p = OceanParams(wind_speed=10.0)
+    bands = CascadeOcean(p).bands
+    near = slopes.pixel_footprint(1.0)
+    plain = slopes.slope_budget(p, bands, near)
+    detail = slopes.slope_budget(p, bands, near, detail_top=60.0)
+    extra = slopes.band_mss(p, bands[-1][1], 60.0)[0]
+    assert detail["normal_map"][0] == pytest.approx(plain["normal_map"][0] + extra, rel=1e-4)
+    assert detail["roughness"][0] == pytest.approx(plain["roughness"][0] - extra, rel=1e-4)
+    assert detail["total"][0] == pytest.approx(plain["total"][0])
+    # Far away the pixel filters the detail out: nothing changes.
+    far = slopes.pixel_footprint(5000.0)
+    assert slopes.slope_budget(p, bands, far, detail_top=60.0) == slopes.slope_budget(p, bands, far)
+
+
 def test_invalid_inputs_are_refused():
     p = OceanParams()
     bands = ((0.0, 1.0), (1.0, 5.0))
@@ -160,6 +175,8 @@ def test_invalid_inputs_are_refused():
         (lambda: slopes.slope_budget(p, bands, 1.0, -1.0), "vertex_spacing = -1.0 is outside"),
         (lambda: slopes.slope_budget(p, ((0.0, 1.0), (2.0, 3.0)), 1.0), "share their bounds"),
         (lambda: slopes.slope_budget(p, ((0.5, 1.0),), 1.0), "from k_min = 0 up"),
+        (lambda: slopes.slope_budget(p, bands, 1.0, detail_top=2.0), "detail_top = 2.0 is outside"),
+        (lambda: slopes.cox_munk("fast"), "wind_speed = 'fast' must be a number in (0, 60]"),
     ):
         with pytest.raises(ValueError) as err:
             call()

@@ -200,15 +200,16 @@ def _blend_phases(seed, index):
 
 
 def estimate_memory(resolutions, points=0, fields=FIELDS, chop=True, exact=False):
-    """Peak bytes: every cascade's FFTOcean (fft_ocean.estimate_memory) plus, for `points`
-    sample points, per cascade and copy the gather table (64 B), the (M, 4, F) corner take and
-    its product (6·8·F B), the blend weights, the sums and outputs (float64); exact sums add
-    their chunked (points × modes) tables."""
+    """Peak bytes: every cascade's FFTOcean (fft_ocean.estimate_memory), plus for `points`
+    sample points what a sampler keeps (per cascade and copy a 64 B gather table, 32 B of blend
+    weights; the sums and outputs) and the largest per-cascade transient (two copies' (M, 4, F)
+    corner takes and products, 6·8·F B each; float64). Exact sums add their chunked
+    (points × modes) tables."""
     grids = sum(tile_memory(n, FIELDS, chop) for n in resolutions)
-    per_copy = 64 + 6 * 8 * len(_BASE + _DERIV)
-    per_point = len(resolutions) * (2 * per_copy + 32) + 8 * (len(_SUMMED) + 7 + 2)
+    kept = len(resolutions) * (2 * 64 + 32) + 8 * (len(_SUMMED) + 7 + 2)
+    transient = 2 * 6 * 8 * len(_BASE + _DERIV)
     extra = 3 * CascadeSampler._CHUNK_BYTES if exact and points else 0
-    return int(grids + points * per_point + extra)
+    return int(grids + points * (kept + transient) + extra)
 
 
 class CascadeOcean:

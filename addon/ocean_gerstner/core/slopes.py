@@ -242,7 +242,7 @@ def blender_roughness(alpha_x, alpha_y):
     return min(math.sqrt(alpha), 1.0), (1.0 - ratio) / 0.9, rotation
 
 
-def slope_budget(params, bands, footprint, vertex_spacing=None):
+def slope_budget(params, bands, footprint, vertex_spacing=None, detail_top=None):
     """The mss budget at one distance. `bands`: the cascades' (k_min, k_max) (rad/m, e.g.
     CascadeOcean.bands); `footprint`: the pixel's side (m, pixel_footprint); `vertex_spacing`:
     the mesh's (m; None: as fine as the pixel). Returns {"geometry", "normal_map",
@@ -250,7 +250,9 @@ def slope_budget(params, bands, footprint, vertex_spacing=None):
     "alpha" (α_x, α_y) and "blender" (roughness, anisotropic, rotation) for the roughness part.
     Geometry shows the cascades' waves up to min(π/vertex_spacing, π/footprint), normal maps up
     to π/footprint (texture filtering averages finer slopes away), both capped at the last
-    cascade's top; the roughness carries the rest of the target (module docstring)."""
+    cascade's top, or for the normal maps at `detail_top` (rad/m) when a normal-only detail
+    tile of the same spectrum continues the last band; the roughness carries the rest of the
+    target (module docstring)."""
     fp = _float("footprint", footprint, "(0, inf) m")
     if not (math.isfinite(fp) and fp > 0):
         raise ValueError(f"footprint = {footprint!r} is outside the allowed range (0, inf) m")
@@ -266,8 +268,15 @@ def slope_budget(params, bands, footprint, vertex_spacing=None):
         if lo != hi:
             raise ValueError(f"bands = {bands!r} must share their bounds (no gap, no overlap)")
     top = bands[-1][1]
-    k_pix = min(top, math.pi / fp)
-    k_geo = min(k_pix, math.pi / vs)
+    if detail_top is not None:
+        detail = _float("detail_top", detail_top, f"[{top:g}, inf) rad/m")
+        if not detail >= top:
+            raise ValueError(
+                f"detail_top = {detail_top!r} is outside the allowed range [{top:g}, inf) rad/m "
+                f"(it continues the last cascade's band)"
+            )
+    k_geo = min(top, math.pi / fp, math.pi / vs)
+    k_pix = min(top if detail_top is None else detail, math.pi / fp)
     geometry = band_mss(params, 0.0, k_geo)
     normal_map = band_mss(params, k_geo, k_pix) if k_pix > k_geo else (0.0, 0.0, 0.0)
     target = elfouhaily_mss(params.wind_speed, inverse_wave_age(params))
