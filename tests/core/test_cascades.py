@@ -154,9 +154,11 @@ def test_each_cascade_s_waves_advance_at_omega_of_k():
         rhs = 2 * np.cos(omega * tau) * snaps[1]
         scale = np.abs(snaps).max()
         assert np.max(np.abs(lhs - rhs)[live]) < 1e-9 * scale
-        # Deep-water ω would not do: the test can tell the depth.
+        # Deep-water ω would not do: the test can tell the depth, wherever the band holds waves
+        # long enough to feel it (the shortest cascade's may not, in 4 m of water).
         rhs_deep = 2 * np.cos(np.sqrt(G * k) * tau) * snaps[1]
-        assert np.max(np.abs(lhs - rhs_deep)[live]) > 1e-3 * scale
+        if np.max(np.abs(rhs - rhs_deep)[live]) > 1e-2 * scale:
+            assert np.max(np.abs(lhs - rhs_deep)[live]) > 1e-3 * scale
 
 
 def test_the_summed_blended_surface_has_the_dispersion_relation_s_space_time_spectrum():

@@ -183,11 +183,11 @@ def band_limits(sizes, resolutions):
 
 def cascade_seed(seed, index):
     """Seed stream of cascade `index`: `seed` itself for cascade 0 (a single cascade is the
-    classic tile), else a hash of (seed, index) in [0, 2³²)."""
+    classic tile), else a hash of (seed, index) in [0, 2³¹), the seed range (core.ranges)."""
     if index == 0:
         return int(seed)
     digest = hashlib.blake2b(f"ocean_gerstner cascade {seed} {index}".encode(), digest_size=4)
-    return int.from_bytes(digest.digest(), "little")
+    return int.from_bytes(digest.digest(), "little") >> 1
 
 
 def _blend_phases(seed, index):
