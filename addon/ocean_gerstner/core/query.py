@@ -1,0 +1,332 @@
+"""The sea at world points: height, displacement, normal and velocity where an object floats.
+
+A wave model moves each rest point x0 to x0 + D(x0, t). With choppiness the horizontal part D_h
+is not zero, so the surface above a world point p is the one that left the rest point x0 solving
+
+    x0 + D_h(x0, t) = p.
+
+`query` solves it by Newton's method with the horizontal Jacobian I + ∂D_h/∂x0, started from one
+fixed-point step x0 = p − D_h(p) and damped by step halving where a step would not reduce the
+residual; it then reports the height D_z(x0), the full displacement, the unit normal and the
+velocity ∂D/∂t of that surface point (at fixed x0: the water particle's velocity). Newton, not the
+plain fixed point x0 ← p − D_h(x0): that one contracts only by ‖∂D_h/∂x0‖ per step, which for a
+Gerstner set with Σ Q k A = 0.95 is up to 0.95, i.e. hundreds of steps for a micrometre.
+
+Any model plugs in by providing the `Surface` protocol (two methods, exact values at arbitrary
+rest points); `WaveSetSurface` and `FFTSurface` adapt the two models the core has, and
+`SurfaceSum` adds surfaces (e.g. FFT cascades of several tile sizes). Where the surface folds
+(J = det(I + ∂D_h/∂x0) < 0, choppiness beyond the no-loop limit) several rest points reach p; the
+query returns the one Newton reaches from its start and reports J so a caller can tell.
+"""
+
+import dataclasses
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from . import checks, phase
+from .fft_ocean import FFTOcean, unit_vectors
+from .gerstner import WaveSet
+
+DEFAULT_TOLERANCE = 1e-6  # metres of |x0 + D_h(x0) − p|: heights then err by < slope × 1 µm
+MAX_ITERATIONS = 30
+_CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves) temporaries
+_FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
+
+
+@runtime_checkable
+class Surface(Protocol):
+    """What a wave model provides to be queried: exact values at arbitrary rest points (M, 2).
+
+    `period` is the side of the square tile the model repeats on (metres), or None."""
+
+    period: float | None
+
+    def displacement_and_jacobian(self, points_xy, t):
+        """(D, G): displacement D (M, 3) in metres at the rest points and time t, and its
+        derivative G (M, 3, 2) with respect to the rest position, G[:, i, j] = ∂D_i/∂x0_j."""
+
+    def velocity(self, points_xy, t):
+        """∂D/∂t (M, 3) in m/s at fixed rest points: the surface particle's velocity."""
+
+
+class WaveSetSurface:
+    """A Gerstner WaveSet as a Surface, analytically: with θ = k·x0 − ωt + φ,
+    D = (−Σ QA k̂ sin θ, Σ A cos θ), ∂D/∂x0 = (−Σ QA k̂ kᵀ cos θ, −Σ A kᵀ sin θ),
+    ∂D/∂t = (Σ QA k̂ ω cos θ, Σ A ω sin θ)."""
+
+    period = None
+
+    def __init__(self, waves):
+        a, k, q, w = waves.amplitude, waves.wavevector, waves.steepness, waves.omega
+        kn = np.hypot(k[:, 0], k[:, 1])
+        khat = k / np.where(kn > 0, kn, 1.0)[:, None]
+        qa = q * a
+        self.waves = waves
+        # Rows weigh cos θ (first block) and sin θ (second block) per wave; columns are outputs.
+        self._jac_cos = np.stack(
+            [a, -qa * khat[:, 0] * k[:, 0], -qa * khat[:, 0] * k[:, 1], -qa * khat[:, 1] * k[:, 1]],
+            axis=1,
+        )
+        self._jac_sin = np.stack(
+            [-qa * khat[:, 0], -qa * khat[:, 1], -a * k[:, 0], -a * k[:, 1]], axis=1
+        )
+        self._vel_cos = np.stack([qa * khat[:, 0] * w, qa * khat[:, 1] * w], axis=1)
+        self._vel_sin = (a * w)[:, None]
+
+    def _angles(self, pts, t):
+        offset = phase.wrapped(self.waves.phase - self.waves.omega * t)
+        return phase.wrapped(pts @ self.waves.wavevector.T + offset)
+
+    def displacement_and_jacobian(self, points_xy, t):
+        pts, t = checks.points(points_xy), checks.time(t)
+        disp = np.empty((len(pts), 3))
+        jac = np.empty((len(pts), 3, 2))
+        for s in range(0, len(pts), _CHUNK):
+            theta = self._angles(pts[s : s + _CHUNK], t)
+            c, sn = np.cos(theta) @ self._jac_cos, np.sin(theta) @ self._jac_sin
+            disp[s : s + _CHUNK] = np.stack([sn[:, 0], sn[:, 1], c[:, 0]], axis=1)
+            block = jac[s : s + _CHUNK]
+            block[:, 0, 0], block[:, 0, 1], block[:, 1, 1] = c[:, 1], c[:, 2], c[:, 3]
+            block[:, 1, 0] = c[:, 2]
+            block[:, 2, 0], block[:, 2, 1] = sn[:, 2], sn[:, 3]
+        return disp, jac
+
+    def velocity(self, points_xy, t):
+        pts, t = checks.points(points_xy), checks.time(t)
+        vel = np.empty((len(pts), 3))
+        for s in range(0, len(pts), _CHUNK):
+            theta = self._angles(pts[s : s + _CHUNK], t)
+            vel[s : s + _CHUNK, :2] = np.cos(theta) @ self._vel_cos
+            vel[s : s + _CHUNK, 2:] = np.sin(theta) @ self._vel_sin
+        return vel
+
+
+class FFTSurface:
+    """An FFTOcean as a Surface: its Fourier sum evaluated directly at the points, exact (the
+    bilinear `FFTOcean.sample` errs by centimetres in height and degrees in slope between nodes).
+
+    f(x) = Re Σ w·m(k)·h̃(k, t)·e^{ik·x} over the tile's half spectrum (w = 2 for ky > 0, 1 on the
+    ky = 0 column, which holds both signs of kx), with the model's own multipliers m and
+    h̃(k, t) = A·cos ωt + B·sin ωt, ∂h̃/∂t = ω(B·cos ωt − A·sin ωt) for the velocity (analytic).
+    e^{ik·x} = e^{ikx·x}·e^{iky·y} on the mode lattice, so one point costs one N × N/2 complex
+    matrix-vector product per field (N = resolution): ~0.1 ms at N = 256. That is cheaper than
+    the tile's FFT for up to a few dozen points per solve, which is what floating objects need;
+    for thousands of points, evaluate the grid and interpolate instead (at a stated error)."""
+
+    def __init__(self, ocean):
+        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
+        n, half = ocean.resolution, ocean.resolution // 2
+        cols = slice(0, half)  # the ky = N/2 column is the Nyquist one: all zero
+        kx, ky, omega = kx[:, cols], ky[:, cols], omega[:, cols]
+        weight = np.full((1, half), 2.0)
+        weight[0, 0] = 1.0
+        self._a = weight * (h0 + h0_mirror_conj)[:, cols]
+        self._b = weight * (-1j * (h0 - h0_mirror_conj))[:, cols]
+        self._omega = omega
+        k = np.hypot(kx, ky)
+        safe = np.where(k > 0, k, 1.0)
+        lam = ocean.params.choppiness
+        ux, uy = 1j * kx / safe * (k > 0), 1j * ky / safe * (k > 0)
+        ikx, iky = 1j * kx, 1j * ky
+        # Outputs in the order D (x, y, z), then ∂Dx/∂x, ∂Dx/∂y, ∂Dy/∂y, ∂Dz/∂x, ∂Dz/∂y. Stored
+        # [ky, field, kx] so that multiplier × spectrum is the matrix the sum multiplies.
+        jac = np.stack(
+            [lam * ux, lam * uy, np.ones_like(ux), lam * ikx * ux, lam * iky * ux]
+            + [lam * iky * uy, ikx, iky]
+        )
+        self._jac_multipliers = np.ascontiguousarray(jac.transpose(2, 0, 1))
+        self._vel_multipliers = np.ascontiguousarray(self._jac_multipliers[:, :3])
+        self._mx = np.fft.fftfreq(n, 1.0 / n)  # row m holds kx = mx[m]·dk
+        self._my = np.arange(half, dtype=np.float64)
+        self._dk = 2.0 * np.pi / ocean.tile_size
+        self.period = ocean.tile_size
+        self.ocean = ocean
+        self._cached = {}  # (kind, t) -> coefficients: a solve evaluates one t several times
+
+    def _coefficients(self, t, kind):
+        """[ky, field·kx] matrix of multiplier × h̃(k, t) ("jac") or × ∂h̃/∂t ("vel")."""
+        key = (kind, t)
+        if key not in self._cached:
+            theta = phase.wrapped(self._omega * t)
+            c, s = np.cos(theta), np.sin(theta)
+            if kind == "vel":
+                spectrum, m = self._omega * (self._b * c - self._a * s), self._vel_multipliers
+            else:
+                spectrum, m = self._a * c + self._b * s, self._jac_multipliers
+            coefficients = m * spectrum.T[:, None, :]
+            if len(self._cached) >= 2:
+                self._cached.pop(next(iter(self._cached)))
+            self._cached[key] = coefficients.reshape(len(m), -1)
+        return self._cached[key]
+
+    def _sum(self, pts, coefficients):
+        """Re Σ_m,n C_f[n, m]·e^{i(mx_m·x + my_n·y)·dk} for each field f: (M, F)."""
+        n = len(self._mx)
+        f = coefficients.shape[1] // n
+        out = np.empty((len(pts), f))
+        block = max(1, _FFT_BLOCK_BYTES // (16 * f * n))
+        for s in range(0, len(pts), block):
+            p = pts[s : s + block]
+            ey = np.exp(1j * phase.wrapped(np.outer(p[:, 1], self._my) * self._dk))
+            ex = np.exp(1j * phase.wrapped(np.outer(p[:, 0], self._mx) * self._dk))
+            rows = (ey @ coefficients).reshape(len(p), f, n)
+            out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
+        return out
+
+    def _local(self, points_xy):
+        # The tile repeats: reduce to one period so the mode phases stay small.
+        return np.remainder(checks.points(points_xy), self.period)
+
+    def displacement_and_jacobian(self, points_xy, t):
+        pts, t = self._local(points_xy), checks.time(t)
+        v = self._sum(pts, self._coefficients(t, "jac"))
+        jac = np.empty((len(pts), 3, 2))
+        jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 1] = v[:, 3], v[:, 4], v[:, 5]
+        jac[:, 1, 0] = v[:, 4]
+        jac[:, 2, 0], jac[:, 2, 1] = v[:, 6], v[:, 7]
+        return v[:, :3], jac
+
+    def velocity(self, points_xy, t):
+        pts, t = self._local(points_xy), checks.time(t)
+        return self._sum(pts, self._coefficients(t, "vel"))
+
+
+class SurfaceSum:
+    """Several surfaces displacing the same rest points, added: displacements, their
+    derivatives and velocities sum. Periodic if every part is and the periods agree."""
+
+    def __init__(self, surfaces):
+        self.surfaces = [as_surface(s) for s in surfaces]
+        if not self.surfaces:
+            raise ValueError("surfaces = [] must hold at least one surface")
+        periods = {s.period for s in self.surfaces}
+        self.period = periods.pop() if len(periods) == 1 else None
+
+    def displacement_and_jacobian(self, points_xy, t):
+        parts = [s.displacement_and_jacobian(points_xy, t) for s in self.surfaces]
+        return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
+    def velocity(self, points_xy, t):
+        return sum(s.velocity(points_xy, t) for s in self.surfaces)
+
+
+# Models the core has, with their adapters. A model that provides the Surface methods itself
+# needs no entry.
+ADAPTERS = {WaveSet: WaveSetSurface, FFTOcean: FFTSurface}
+
+
+def as_surface(model):
+    """`model` as a Surface: itself if it provides the protocol, else its adapter."""
+    if isinstance(model, Surface):
+        return model
+    for cls, adapter in ADAPTERS.items():
+        if isinstance(model, cls):
+            return adapter(model)
+    raise ValueError(
+        f"model = {type(model).__name__} is not a Surface (displacement_and_jacobian, velocity, "
+        f"period) and has no adapter; adapters exist for {', '.join(c.__name__ for c in ADAPTERS)}"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class SurfaceQuery:
+    """The sea above M world points p at one time. `rest` (M, 2) solves rest + D_h(rest) = p
+    (in world coordinates, also for periodic models); `height` (M,) is D_z there, `displacement`
+    (M, 3) the full D, `normal` (M, 3) the unit normal of the displaced surface (its z component
+    has the sign of `jacobian`, det(I + ∂D_h/∂x0), negative where the surface folds), `velocity`
+    (M, 3) ∂D/∂t at fixed rest point or None if not asked for. `residual` (M,) is
+    |rest + D_h − p| in metres, `converged` (M,) says it met the tolerance and `iterations` (M,)
+    how many model evaluations each point took."""
+
+    height: np.ndarray
+    rest: np.ndarray
+    displacement: np.ndarray
+    normal: np.ndarray
+    velocity: np.ndarray | None
+    jacobian: np.ndarray
+    residual: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+
+
+def _check_solver(tolerance, max_iterations):
+    if not (np.isfinite(tolerance) and 0.0 < tolerance <= 1.0):
+        raise ValueError(f"tolerance = {tolerance!r} is outside the allowed range (0, 1] metres")
+    if not (isinstance(max_iterations, (int, np.integer)) and 2 <= max_iterations <= 1000):
+        raise ValueError(f"max_iterations = {max_iterations!r} must be an integer in [2, 1000]")
+
+
+def query(
+    model,
+    points_xy,
+    t,
+    velocity=True,
+    tolerance=DEFAULT_TOLERANCE,
+    max_iterations=MAX_ITERATIONS,
+):
+    """The sea at world points `points_xy` (M, 2) and time t (s): see SurfaceQuery. `model` is
+    a Surface or a model with an adapter (WaveSet, FFTOcean). Newton's method runs per point
+    until |x0 + D_h(x0) − p| ≤ `tolerance` (m) or `max_iterations` model evaluations."""
+    surface = as_surface(model)
+    p, t = checks.points(points_xy), checks.time(t)
+    _check_solver(tolerance, max_iterations)
+    offset = np.zeros_like(p)
+    if surface.period:
+        offset = np.floor(p / surface.period) * surface.period
+        p = p - offset
+    x = p - surface.displacement_and_jacobian(p, t)[0][:, :2]  # one fixed-point step
+    disp, jac = surface.displacement_and_jacobian(x, t)
+    r = x + disp[:, :2] - p
+    res = np.hypot(r[:, 0], r[:, 1])
+    evaluations = 2
+    iterations = np.full(len(p), evaluations)
+    damping = np.ones(len(p))
+    active = np.flatnonzero(res > tolerance)
+    while active.size and evaluations < max_iterations:
+        evaluations += 1
+        step = _newton_step(jac[active], r[active]) * damping[active, None]
+        x_try = x[active] + step
+        d_try, j_try = surface.displacement_and_jacobian(x_try, t)
+        r_try = x_try + d_try[:, :2] - p[active]
+        res_try = np.hypot(r_try[:, 0], r_try[:, 1])
+        iterations[active] += 1
+        better = res_try < res[active]
+        keep = active[better]
+        x[keep], disp[keep], jac[keep] = x_try[better], d_try[better], j_try[better]
+        r[keep], res[keep] = r_try[better], res_try[better]
+        damping[keep] = 1.0
+        damping[active[~better]] *= 0.5
+        active = active[(res[active] > tolerance) & (damping[active] > 1e-6)]
+    det = (1.0 + jac[:, 0, 0]) * (1.0 + jac[:, 1, 1]) - jac[:, 0, 1] * jac[:, 1, 0]
+    tx = np.stack([1.0 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
+    ty = np.stack([jac[:, 0, 1], 1.0 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
+    n = np.cross(tx, ty)
+    return SurfaceQuery(
+        height=disp[:, 2].copy(),
+        rest=x + offset,
+        displacement=disp,
+        normal=unit_vectors(n[:, 0], n[:, 1], n[:, 2]),
+        velocity=surface.velocity(x, t) if velocity else None,
+        jacobian=det,
+        residual=res,
+        converged=res <= tolerance,
+        iterations=iterations,
+    )
+
+
+def _newton_step(jac, r):
+    """−(I + ∂D_h/∂x0)⁻¹ r per point; where that matrix is (nearly) singular, the fixed-point
+    step −r instead (it moves towards the solution wherever ‖∂D_h/∂x0‖ < 1)."""
+    a, b = 1.0 + jac[:, 0, 0], jac[:, 0, 1]
+    c, d = jac[:, 1, 0], 1.0 + jac[:, 1, 1]
+    det = a * d - b * c
+    ok = np.abs(det) > 1e-9
+    safe = np.where(ok, det, 1.0)
+    step = np.stack([-(d * r[:, 0] - b * r[:, 1]) / safe, -(a * r[:, 1] - c * r[:, 0]) / safe], 1)
+    return np.where(ok[:, None], step, -r)
+
+
+def heights(model, points_xy, t, tolerance=DEFAULT_TOLERANCE):
+    """Height of the displaced surface (m) above each world point (M, 2) at time t."""
+    return query(model, points_xy, t, velocity=False, tolerance=tolerance).height
