@@ -229,7 +229,7 @@ def as_surface(model):
     )
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class SurfaceQuery:
     """The sea above M world points p at one time. `rest` (M, 2) solves rest + D_h(rest) = p
     (in world coordinates, also for periodic models); `height` (M,) is D_z there, `displacement`

@@ -1,0 +1,189 @@
+"""Floating objects: a pose (heave, pitch, roll) from the sea under a hull, as a pure function of
+time.
+
+The hull is sampled at a few points of its footprint (local frame: x forward, y to port, metres).
+At time t those points are placed in the world by the object's position and heading, the sea's
+height above each is queried (`query`: the choppy surface's exact inverse, not the rest grid), and
+a least-squares plane z = a + b·(x − x_c) + c·(y − y_c) through them gives the heave (a) and the
+tilt (the plane's normal). Nothing is integrated from frame to frame, so a frame's pose never
+depends on which frames were evaluated before.
+
+The optional response is a critically damped second-order low-pass of the plane, h(s) =
+(s/τ²)·e^{−s/τ} (transfer 1/(1 + iωτ)²: no overshoot, amplitude 1/(1 + ω²τ²), lag ≈ 2τ for slow
+waves), evaluated as a convolution over the window s ∈ [0, 8τ] behind t, sampled at cell midpoints
+with each cell's exact weight ∫h (normalised to 1, so a still plane stays still). It is still a
+function of t alone; with 24 samples it errs by < 1 % of the wave amplitude at any ωτ.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from . import checks, query
+
+MAX_SIZE = 1e4  # metres: footprints and drafts beyond this are typos, not boats
+MAX_RESPONSE_TIME = 60.0  # seconds
+RESPONSE_WINDOW = 8.0  # response times covered by the convolution (h's tail beyond: 0.3 %)
+
+
+def _check_number(name, value, low, high, low_open=False, unit="m"):
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    value = float(value) if ok else value
+    if ok:
+        ok = math.isfinite(value) and (low < value if low_open else low <= value) and value <= high
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ValueError(
+            f"{name} = {value!r} is outside the allowed range {bracket}{low:g}, {high:g}] {unit}"
+        )
+    return value
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Hull:
+    """Where a floating object meets the water: `points` (P, 2), P ≥ 3 sample points of its
+    footprint in its local frame (x forward, y to port, metres, around the object's origin), not
+    all on one line; `draft` (m): how far the object's origin sits below the fitted water plane
+    (negative: above it)."""
+
+    points: np.ndarray
+    draft: float = 0.0
+
+    def __post_init__(self):
+        pts = np.asarray(self.points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3 or not np.all(np.isfinite(pts)):
+            raise ValueError(
+                f"points has shape {pts.shape}: it must be finite with shape (P, 2), P ≥ 3"
+            )
+        if np.abs(pts).max() > MAX_SIZE:
+            raise ValueError(
+                f"points reach {np.abs(pts).max():g} m: the allowed range is ±{MAX_SIZE:g} m"
+            )
+        spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+        if not spread[1] > 1e-9 * max(spread[0], 1e-300):
+            raise ValueError(
+                "points lie on one line (or one point): a footprint must span an area to tilt"
+            )
+        pts.flags.writeable = False
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "draft", _check_number("draft", self.draft, -MAX_SIZE, MAX_SIZE))
+
+    @classmethod
+    def box(cls, length, width, draft=0.0):
+        """The 4 corners and the centre of a `length` × `width` (m) footprint centred on the
+        origin, length along x (forward)."""
+        half_l = _check_number("length", length, 0.0, MAX_SIZE, low_open=True) / 2
+        half_w = _check_number("width", width, 0.0, MAX_SIZE, low_open=True) / 2
+        corners = [(half_l, half_w), (-half_l, half_w), (-half_l, -half_w), (half_l, -half_w)]
+        return cls(np.array(corners + [(0.0, 0.0)]), draft)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Pose:
+    """A floating object's pose at one time. `location` (3,): world position of its origin;
+    `matrix` (3, 3): rotation whose columns are its forward, port and up axes in the world;
+    `euler` (3,): the same rotation as Blender's XYZ Euler angles (R = Rz·Ry·Rx: roll about x,
+    pitch about y, yaw about z; radians). `heave` is the fitted water level at the object's
+    (x, y), `normal` (3,) the fitted plane's unit normal. `pitch` is the bow-up angle of the
+    forward axis (= −euler[1]), `roll` the port-up angle (= euler[0])."""
+
+    location: np.ndarray
+    matrix: np.ndarray
+    euler: np.ndarray
+    heave: float
+    normal: np.ndarray
+
+    @property
+    def pitch(self):
+        return -float(self.euler[1])
+
+    @property
+    def roll(self):
+        return float(self.euler[0])
+
+
+def response_weights(response_time, samples):
+    """(lags (S,), weights (S,)) of the response convolution: the plane at time t is
+    Σ w_j·plane(t − lag_j). No response (τ = 0): the single lag 0 with weight 1."""
+    if response_time == 0.0:
+        return np.zeros(1), np.ones(1)
+    edges = np.linspace(0.0, RESPONSE_WINDOW, samples + 1)
+    cdf = 1.0 - (1.0 + edges) * np.exp(-edges)  # ∫₀ˢ u·e^{−u} du, s in units of τ
+    weights = np.diff(cdf)
+    return 0.5 * (edges[:-1] + edges[1:]) * response_time, weights / weights.sum()
+
+
+def float_pose(
+    model,
+    hull,
+    t,
+    position,
+    heading=0.0,
+    lock_heading=True,
+    response_time=0.0,
+    response_samples=24,
+):
+    """The pose of `hull` floating on `model` (a query.Surface or a model with an adapter:
+    WaveSet, FFTOcean) at time t (s), with its origin over world `position` (x, y) (m) and its
+    forward axis along `heading` (rad from +x, counter-clockwise). The object tilts with the
+    least-squares plane through the sea heights at its hull points and sits `hull.draft` below
+    it. `lock_heading` keeps the forward axis's compass direction exactly `heading` (euler[2]
+    == heading); otherwise the yawed object is tilted by the shortest rotation onto the plane
+    (a free body's small-tilt motion; its yaw then drifts slightly with the tilt).
+    `response_time` τ (s, 0 = none) low-passes the plane as the module says, over
+    `response_samples` past times."""
+    surface = query.as_surface(model)
+    if not isinstance(hull, Hull):
+        raise ValueError(f"hull = {hull!r} must be a Hull (e.g. Hull.box(length, width))")
+    t = checks.time(t)
+    xy = np.asarray(position, dtype=np.float64)
+    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        raise ValueError(f"position = {position!r} must be two finite numbers (x, y) in metres")
+    heading = _check_number("heading", heading, -1e6, 1e6, unit="rad")
+    tau = _check_number("response_time", response_time, 0.0, MAX_RESPONSE_TIME, unit="s")
+    if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):
+        raise ValueError(f"response_samples = {response_samples!r} must be an integer in [2, 256]")
+
+    c, s = math.cos(heading), math.sin(heading)
+    offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
+    design = np.column_stack([np.ones(len(offsets)), offsets])
+    fit = np.linalg.pinv(design)  # (3, P): the least-squares plane (a, b, c) from P heights
+    lags, weights = response_weights(tau, response_samples)
+    heights = np.stack([query.heights(surface, xy + offsets, t - lag) for lag in lags])
+    a, gx, gy = fit @ (weights @ heights)
+
+    normal = np.array([-gx, -gy, 1.0]) / math.sqrt(1.0 + gx * gx + gy * gy)
+    if lock_heading:
+        forward = np.array([c, s, gx * c + gy * s])
+        forward /= np.linalg.norm(forward)
+        matrix = np.column_stack([forward, np.cross(normal, forward), normal])
+    else:
+        matrix = _shortest_tilt(normal) @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    euler = _euler_xyz(matrix, heading)
+    if lock_heading:
+        euler[2] = heading  # exactly the given angle, with the caller's winding
+    return Pose(
+        location=np.array([xy[0], xy[1], a - hull.draft]),
+        matrix=matrix,
+        euler=euler,
+        heave=float(a),
+        normal=normal,
+    )
+
+
+def _shortest_tilt(normal):
+    """The rotation taking +z to `normal` (n_z > 0) about the horizontal axis z × n."""
+    v = np.array([-normal[1], normal[0], 0.0])
+    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + vx + vx @ vx / (1.0 + normal[2])
+
+
+def _euler_xyz(matrix, heading):
+    """Blender XYZ Euler angles (R = Rz(γ)·Ry(β)·Rx(α)) of a rotation that is never vertical
+    (|β| < 90°: the object floats upright), yaw unwrapped to lie within π of `heading`."""
+    beta = -math.asin(max(-1.0, min(1.0, matrix[2, 0])))
+    alpha = math.atan2(matrix[2, 1], matrix[2, 2])
+    gamma = math.atan2(matrix[1, 0], matrix[0, 0])
+    gamma = heading + math.remainder(gamma - heading, 2.0 * math.pi)
+    return np.array([alpha, beta, gamma])

@@ -1,0 +1,181 @@
+"""Floating objects: heave and tilt follow the analytic trochoid, the response is the critically
+damped filter it claims to be, and a frame's pose depends on its time alone."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, buoyancy, dispersion
+
+AMPLITUDE, LENGTH, DIRECTION = 0.5, 20.0, 0.3
+K = 2 * math.pi / LENGTH
+OMEGA = math.sqrt(dispersion.GRAVITY * K)
+KHAT = np.array([math.cos(DIRECTION), math.sin(DIRECTION)])
+
+
+def _one_wave(qka=0.5, phase=0.7):
+    return WaveSet([AMPLITUDE], [K * KHAT], [OMEGA], [phase], [qka / (K * AMPLITUDE)])
+
+
+def _trochoid(p, t, qka=0.5, phase=0.7):
+    """Height and world gradient of the one-wave sea over world point p, from the trochoid
+    u = u0 − QA·sin θ0, z = A·cos θ0 (θ0 = k·u0 − ωt + φ) solved for u0 by bisection."""
+    qa = qka / K
+    u = float(KHAT @ p)
+    lo, hi = u - qa - 1e-9, u + qa + 1e-9
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if mid - qa * math.sin(K * mid - OMEGA * t + phase) < u:
+            lo = mid
+        else:
+            hi = mid
+    theta = K * 0.5 * (lo + hi) - OMEGA * t + phase
+    slope = -AMPLITUDE * K * math.sin(theta) / (1 - qka * math.cos(theta))
+    return AMPLITUDE * math.cos(theta), slope * KHAT
+
+
+def test_small_float_follows_the_analytic_surface():
+    waves = _one_wave()
+    hull = buoyancy.Hull.box(0.3, 0.15)
+    heading = 1.1
+    forward = np.array([math.cos(heading), math.sin(heading)])
+    heave_err = pitch_err = tilt_err = 0.0
+    for position in ([0.0, 0.0], [7.3, -2.1], [-40.0, 13.0]):
+        for t in np.linspace(0.0, 2 * math.pi / OMEGA, 25):
+            pose = buoyancy.float_pose(waves, hull, t, position, heading)
+            z, grad = _trochoid(np.array(position), t)
+            normal = np.append(-grad, 1.0) / math.hypot(1.0, *grad)
+            heave_err = max(heave_err, abs(pose.location[2] - z))
+            pitch_err = max(pitch_err, abs(pose.pitch - math.atan(grad @ forward)))
+            tilt_err = max(tilt_err, math.acos(min(1.0, pose.matrix[:, 2] @ normal)))
+            assert pose.euler[2] == heading
+    print(
+        f"one wave (A = {AMPLITUDE} m, ka·Q = 0.5): heave error {heave_err / AMPLITUDE:.2%} of A, "
+        f"pitch error {math.degrees(pitch_err):.3f}°, tilt error {math.degrees(tilt_err):.3f}°"
+    )
+    assert heave_err <= 0.01 * AMPLITUDE
+    assert math.degrees(pitch_err) <= 1.0
+    assert math.degrees(tilt_err) <= 1.0
+
+
+@pytest.mark.parametrize("omega_tau", [0.5, 1.0, 2.0])
+def test_response_is_a_critically_damped_low_pass(omega_tau):
+    # Linear wave (Q = 0): the heave with the response on must be the heave without it passed
+    # through H(ω) = 1/(1 + iωτ)², amplitude 1/(1 + ω²τ²), lag 2·atan(ωτ).
+    waves = _one_wave(qka=0.0)
+    hull = buoyancy.Hull.box(0.3, 0.15)
+    tau = omega_tau / OMEGA
+    times = np.linspace(100.0, 100.0 + 2 * 2 * math.pi / OMEGA, 40, endpoint=False)
+    basis = np.column_stack([np.cos(OMEGA * times), np.sin(OMEGA * times)])
+
+    def phasor(response_time):
+        z = [
+            buoyancy.float_pose(waves, hull, t, [3.0, 1.0], response_time=response_time).heave
+            for t in times
+        ]
+        c, s = np.linalg.lstsq(basis, np.array(z), rcond=None)[0]
+        return complex(c, s)  # z = Re(phasor·e^{−iωt})
+
+    # With z = Re(P·e^{−iωt}) a delay s multiplies P by e^{iωs}: ∫h(s)e^{iωs}ds = 1/(1 − iωτ)².
+    ratio = phasor(tau) / phasor(0.0)
+    expected = 1.0 / (1.0 - 1j * omega_tau) ** 2
+    print(
+        f"ωτ = {omega_tau}: gain {abs(ratio):.4f} (expected {abs(expected):.4f}), lag "
+        f"{math.degrees(np.angle(ratio)):.2f}° (expected {math.degrees(np.angle(expected)):.2f}°)"
+    )
+    assert abs(ratio - expected) < 0.01
+
+
+def test_a_frame_does_not_depend_on_the_frames_before():
+    p = OceanParams(wind_speed=8.0, resolution=64, tile_size=100.0, choppiness=1.2, seed=3)
+    hull = buoyancy.Hull.box(4.0, 1.5, draft=0.3)
+    frame = 37 / 24
+
+    def pose(ocean, t):
+        return buoyancy.float_pose(ocean, hull, t, [12.0, -5.0], 0.4, response_time=0.8)
+
+    alone = pose(FFTOcean(p), frame)
+    played = FFTOcean(p)
+    for f in range(0, 48, 5):
+        pose(played, f / 24)
+    after = pose(played, frame)
+    for name in ("location", "matrix", "euler"):
+        np.testing.assert_array_equal(getattr(after, name), getattr(alone, name))
+
+
+def test_pose_is_a_rotation_and_an_unlocked_heading_drifts_only_with_the_tilt():
+    waves = WaveSet.from_spectrum(OceanParams(wind_speed=9.0, seed=2), count=16, steepness=0.6)
+    hull = buoyancy.Hull.box(5.0, 2.0)
+    for lock in (True, False):
+        pose = buoyancy.float_pose(waves, hull, 4.0, [1.0, 2.0], 2.0, lock_heading=lock)
+        m = pose.matrix
+        np.testing.assert_allclose(m.T @ m, np.eye(3), atol=1e-12)
+        assert np.linalg.det(m) == pytest.approx(1.0)
+        np.testing.assert_allclose(m[:, 2], pose.normal, atol=1e-12)
+        tilt = math.acos(pose.normal[2])
+        # Blender's XYZ Euler angles rebuild the matrix.
+        (ca, cb, cg), (sa, sb, sg) = np.cos(pose.euler), np.sin(pose.euler)
+        rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+        ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+        rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+        np.testing.assert_allclose(rz @ ry @ rx, m, atol=1e-12)
+        if lock:
+            assert pose.euler[2] == 2.0
+        else:  # the shortest tilt moves the heading by at most ~tilt²
+            assert 0 < abs(pose.euler[2] - 2.0) < tilt**2
+
+
+def test_calm_sea_floats_level_at_the_draft():
+    pose = buoyancy.float_pose(
+        FFTOcean(OceanParams(wind_speed=0.0, resolution=16)),
+        buoyancy.Hull.box(3.0, 1.0, draft=0.25),
+        12.0,
+        [5.0, 5.0],
+        heading=-0.5,
+        response_time=1.0,
+    )
+    np.testing.assert_allclose(pose.location, [5.0, 5.0, -0.25], atol=1e-15)
+    np.testing.assert_allclose(pose.euler, [0.0, 0.0, -0.5], atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda: buoyancy.Hull.box(0.0, 1.0), "length"),
+        (lambda: buoyancy.Hull.box(2.0, 0.0), "width"),
+        (lambda: buoyancy.Hull.box(2.0, -1.0), "width"),
+        (lambda: buoyancy.Hull.box(math.nan, 1.0), "length"),
+        (lambda: buoyancy.Hull(np.zeros((5, 2))), "points"),
+        (lambda: buoyancy.Hull([[0, 0], [1, 1], [2, 2]]), "points"),
+        (lambda: buoyancy.Hull([[0, 0], [1, 0]]), "points"),
+        (lambda: buoyancy.Hull.box(1.0, 1.0, draft=math.inf), "draft"),
+    ],
+)
+def test_degenerate_hulls_are_refused(make, name):
+    with pytest.raises(ValueError, match=f"^{name} "):
+        make()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"position": [1.0]}, "position"),
+        ({"position": [1.0, math.nan]}, "position"),
+        ({"heading": math.inf}, "heading"),
+        ({"response_time": -1.0}, "response_time"),
+        ({"response_samples": 1}, "response_samples"),
+        ({"hull": "box"}, "hull"),
+        ({"t": math.inf}, "t"),
+    ],
+)
+def test_bad_arguments_are_refused(kwargs, name):
+    args = {
+        "model": _one_wave(),
+        "hull": buoyancy.Hull.box(1.0, 1.0),
+        "t": 0.0,
+        "position": [0.0, 0.0],
+        **kwargs,
+    }
+    with pytest.raises(ValueError, match=f"^{name} "):
+        buoyancy.float_pose(**args)
