@@ -1,0 +1,329 @@
+"""Kelvin wakes: the linear waves of a pressure patch moving along a path, and its foam trail.
+
+Model (Cauchy–Poisson, as in Lamb's Hydrodynamics §255–256 and Wehausen & Laitone 1960, §21):
+a surface pressure p(x, t) raises linear waves with, per Fourier mode,
+∂²η̂/∂t² + ω²η̂ = −(ω²/ρg)·p̂, ω² = g·k·tanh(k·h). The object is a Gaussian patch
+p = ρ·g·d·e^{−|x − s(τ)|²/b²} (`draft` d: the static depression it would press in, `radius` b)
+centred on its path s(τ); the response is the superposition over emission times τ ≤ t of the
+impulse response of the patch emitted at s(τ), a ring that spreads dispersively:
+
+    η(x, t) = ∫ G(|x − s(τ)|, t − τ) dτ,
+    G(r, a) = −(d·b²/2)·∫₀^∞ k·ω·e^{−k²b²/4}·sin(ω·a)·J0(k·r) dk.
+
+Integrating G over a gives −d·e^{−r²/b²}: a patch held still presses in its static depression.
+Summed along a steady straight track, the stationary-phase points of this integral form Kelvin's
+pattern (Kelvin 1887; Lamb §256): transverse and divergent waves inside arcsin(1/3) = 19.47° in
+deep water, transverse wavelength 2π·U²/g. In water of depth h the same integral with the finite-
+depth ω gives Havelock's (1908) wedge: it widens towards 90° as the depth Froude number
+Fr_h = U/sqrt(g·h) nears 1 and is arcsin(1/Fr_h) beyond, with no transverse waves. The bow wave is
+the patch's near field: at speed its depression is pushed aft and deepened, the water rises ahead
+of it and at its shoulders, where the first divergent crests start. Linear theory: no breaking, no
+hull shape beyond one round patch (a long hull would be a row of them).
+
+Numerics. The integral over emission times is a sum over fixed ages a_j (emission times t − a_j
+slide with t, so a frame is a smooth function of the path and t alone): the trapezoid rule at a
+step that aliases no wave the patch makes, 2π/Δa > ω + k·U up to k = 7/b (about one emission per
+radius of travel), graded finer towards a = 0 where a new ring changes fastest. G is tabulated
+once per wake at those ages on an r grid (the k-integral by the midpoint rule up to k = 7/b,
+where the patch's spectrum has fallen to 1e-5 of its peak; J0, J1 from `bessel`), and a frame
+interpolates it linearly in r. The object fades in and out over one period of waves of its own
+size at the path's ends. Each ring is faded out beyond 1.25 times the group velocity of waves
+twice as long as the top speed's transverse wave (the forerunners of starts and stops, not part
+of any steady wake), and emissions older than `history` fade over its last fifth, so the cost
+scales with the path within that window and the region its rings reach, not with the sea.
+
+Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
+e^{−age/foam_decay}, normalised by the distance the source travelled so a steady track is a
+smooth trail of peak 1 at the bow: foam = min(1, Σ ℓ_j/(√π w_j)·e^{−a_j/τ_f}·e^{−r_j²/w_j²}).
+"""
+
+import math
+
+import numpy as np
+
+from . import bessel, checks, dispersion, phase
+
+FIELDS = ("displacement", "gradient", "normal", "foam")
+DEFAULT_MEMORY_BUDGET = 512 * 2**20  # bytes of tables and per-frame profiles
+_KB_MAX = 7.0  # k·b where the patch spectrum's weight k·ω·e^{−k²b²/4} is 1e-5 of its peak
+_ALIAS_MARGIN = 0.8  # emission step as a fraction of the aliasing bound 2π/(ω + k·U)
+_REACH = 1.25  # ring fade-out radius / (group velocity × age)
+_REACH_MIN = 4.0  # radii: the patch's own extent, reached at age 0
+_HISTORY_FADE = 0.2  # last fraction of the history window over which old emissions fade
+_FOAM_AGES = 7.0  # foam decay times after which a streak is dropped (e^{−7} < 1e-3)
+_FOAM_WIDTHS = 3.5  # streak widths beyond which its foam is dropped (e^{−12} < 1e-5)
+_PAIRS = 2**18  # (points × emissions) per block: bounds the temporaries to a few MB each
+_BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
+
+
+def _check(name, value, low, high, unit, low_open=False):
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    value = float(value) if ok else value
+    if ok:
+        ok = (low < value if low_open else low <= value) and value <= high
+        ok = ok and (math.isfinite(value) or (name == "depth" and value == math.inf))
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise ValueError(
+            f"{name} = {value!r} is outside the allowed range {bracket}{low:g}, {high:g}]"
+            + (f" {unit}" if unit else "")
+        )
+    return value
+
+
+def _smooth_fade(x):
+    """1 for x ≤ 0, 0 for x ≥ 1, smoothstep between."""
+    x = np.clip(x, 0.0, 1.0)
+    return 1.0 - x * x * (3.0 - 2.0 * x)
+
+
+class KelvinWake:
+    """The wake of one object: `times` (T,) strictly increasing seconds and `positions` (T, 2)
+    metres of its path (e.g. one sample per frame of its animation; linear between samples; it
+    exists from the first time to the last, fading in and out at the ends). `radius` b (m,
+    about half the beam) and `draft` d (m, the depression depth) shape its pressure patch;
+    `depth` is the water depth (m, inf = deep); `history` (s) how long emissions live;
+    `foam_decay` (s, 0 = no foam) and `foam_spread` (m/s) shape the trail; `choppiness` scales
+    the horizontal displacement (1 = linear theory's particle motion, 0 = vertical only).
+    Building it tabulates the rings (once per path and settings: keep it between frames);
+    `table_bytes` is the memory it holds and a frame's working set."""
+
+    def __init__(
+        self,
+        times,
+        positions,
+        radius=1.0,
+        draft=0.1,
+        depth=math.inf,
+        history=30.0,
+        foam_decay=8.0,
+        foam_spread=0.05,
+        choppiness=1.0,
+        memory_budget=DEFAULT_MEMORY_BUDGET,
+    ):
+        tt = np.asarray(times, dtype=np.float64)
+        pos = np.asarray(positions, dtype=np.float64)
+        if tt.ndim != 1 or len(tt) < 2 or not np.all(np.isfinite(tt)):
+            raise ValueError(f"times has shape {tt.shape}: it must be finite, (T,) with T ≥ 2")
+        if not np.all(np.diff(tt) > 0):
+            raise ValueError("times must be strictly increasing")
+        if pos.shape != (len(tt), 2) or not np.all(np.isfinite(pos)):
+            raise ValueError(f"positions has shape {pos.shape}: it must be finite, ({len(tt)}, 2)")
+        self.times, self.positions = tt, pos
+        self.radius = b = _check("radius", radius, 0.0, 1e3, "m", low_open=True)
+        self.draft = _check("draft", draft, -1e2, 1e2, "m")
+        self.depth = _check("depth", depth, 0.1, math.inf, "m")
+        self.history = _check("history", history, 0.0, 3600.0, "s", low_open=True)
+        self.foam_decay = _check("foam_decay", foam_decay, 0.0, 600.0, "s")
+        self.foam_spread = _check("foam_spread", foam_spread, 0.0, 100.0, "m/s")
+        self.choppiness = _check("choppiness", choppiness, 0.0, 10.0, "")
+
+        self._speed = np.hypot(*np.diff(pos, axis=0).T) / np.diff(tt)  # per path segment
+        u_max = float(self._speed.max())
+        k_hi = _KB_MAX / b
+        omega_hi = float(dispersion.angular_frequency(k_hi, self.depth))
+        self.step = _ALIAS_MARGIN * 2.0 * math.pi / (omega_hi + k_hi * u_max)
+        self.ages, self._weights = _age_nodes(self.step, self.history)
+        self._ramp = 2.0 * math.pi / float(dispersion.angular_frequency(1.0 / b, self.depth))
+        # Fastest waves kept: 2× the transverse wavelength of the top speed (or 4π·b if slower).
+        k_lo = min(dispersion.GRAVITY / (2.0 * u_max**2) if u_max > 0 else math.inf, 0.5 / b)
+        reach_speed = _REACH * float(dispersion.group_velocity(k_lo, self.depth))
+        self._reach = reach_speed * self.ages + _REACH_MIN * b
+        self._dr = math.pi / (6.0 * k_hi)  # 12 nodes per shortest wavelength: linear in r
+        n_r = math.ceil(self._reach[-1] / self._dr) + 2
+        dk = math.pi / (1.5 * self._reach[-1])  # the k-sum's alias of a ring: at 3× its reach
+        n_k = math.ceil(k_hi / dk)
+        fields = 3 if self.choppiness > 0 else 2
+        e = len(self.ages)
+        # Per (r node, age): the float64 table and its node steps while building, the packed
+        # float32 copies kept (all fields, height only) and a frame's weighted copy; plus the
+        # build's Bessel blocks.
+        need = n_r * e * (8 * fields * 2 + 8 * fields + 8 + 8 * fields) + 8 * 3 * _BUILD_ROWS * n_k
+        if need > memory_budget:
+            raise ValueError(
+                f"history = {self.history:g} s at a top speed of {u_max:.3g} m/s with radius = "
+                f"{b:g} m needs about {need / 2**20:.0f} MiB of wake tables, over the budget of "
+                f"{memory_budget / 2**20:.0f} MiB: shorten history or enlarge radius"
+            )
+        self.table_bytes = n_r * e * (16 * fields + 8)
+
+        k = (np.arange(n_k) + 0.5) * dk
+        omega = dispersion.angular_frequency(k, self.depth)
+        weight = -(b * b / 2.0) * k * omega * np.exp(-0.25 * (k * b) ** 2) * dk
+        ring = weight[:, None] * np.sin(phase.wrapped(np.outer(omega, self.ages)))  # (n_k, E)
+        # coth(kh) = g·k/ω² turns elevation into horizontal surface displacement.
+        coth = dispersion.GRAVITY * k / omega**2
+        r = np.arange(n_r) * self._dr
+        table = np.empty((fields, n_r, e))  # G, ∂G/∂r, radial horizontal displacement
+        for s in range(0, n_r, _BUILD_ROWS):
+            kr = np.outer(r[s : s + _BUILD_ROWS], k)
+            j1 = bessel.j1(kr)
+            table[0, s : s + _BUILD_ROWS] = bessel.j0(kr) @ ring
+            table[1, s : s + _BUILD_ROWS] = -(j1 * k) @ ring
+            if fields == 3:
+                table[2, s : s + _BUILD_ROWS] = -(j1 * coth) @ ring
+        table *= _smooth_fade((r[:, None] / self._reach[None, :] - 0.8) / 0.2)
+        table = table.transpose(2, 1, 0)  # [age, r, field]
+        # Per (age, r node): the values and their steps to the next node, so that one gather
+        # per pair fetches all its linear interpolation needs; float32 (tables of 1e-7 relative
+        # error). The height-only copy serves frames that ask for nothing else.
+        self._packed = np.empty((e, n_r - 1, 2 * fields), dtype=np.float32)
+        self._packed[..., :fields] = table[:, :-1]
+        self._packed[..., fields:] = table[:, 1:] - table[:, :-1]
+        self._packed_height = np.ascontiguousarray(self._packed[..., [0, fields]])
+        self._n_r = n_r
+        self._reach += self._dr  # interpolated between nodes, a ring is zero one node further
+
+    def _emissions(self, t):
+        """Ages with a source on the path at t − age: their indices into `ages`, time weights
+        (trapezoid × history fade × the path's smooth start and end), source positions (E, 2)
+        and speeds (E,)."""
+        tau = t - self.ages
+        live = np.flatnonzero((tau > self.times[0]) & (tau < self.times[-1]))
+        tau = tau[live]
+        weights = self._weights[live].copy()
+        weights *= 1.0 - _smooth_fade((tau - self.times[0]) / self._ramp)
+        weights *= 1.0 - _smooth_fade((self.times[-1] - tau) / self._ramp)
+        pos = np.stack([np.interp(tau, self.times, self.positions[:, i]) for i in (0, 1)], 1)
+        segment = np.searchsorted(self.times, tau, side="right") - 1
+        return live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
+
+    def bounds(self, t):
+        """(x_min, y_min, x_max, y_max) in metres outside which the wake is exactly zero at
+        time t (the rings' reach and the foam streaks), or None if it is zero everywhere: pass
+        only the mesh points inside to `evaluate`."""
+        live, _, pos, _ = self._emissions(checks.time(t))
+        if not live.size:
+            return None
+        ages = self.ages[live]
+        reach = np.maximum(
+            self._reach[live], _FOAM_WIDTHS * (self.radius + self.foam_spread * ages)
+        )
+        lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    def evaluate(self, points_xy, t, fields=FIELDS):
+        """The wake at world points (M, 2) and time t (s): "displacement" (M, 3) m (horizontal
+        × choppiness), "gradient" (M, 2) of the height, "normal" (M, 3) unit normal of the
+        wake's height field alone, "foam" (M,) in [0, 1]."""
+        fields = checks.fields(fields, FIELDS)
+        pts, t = checks.points(points_xy), checks.time(t)
+        m = len(pts)
+        height, grad, horiz = np.zeros(m), np.zeros((m, 2)), np.zeros((m, 2))
+        live, weights, pos, speed = self._emissions(t)
+        slopes = "gradient" in fields or "normal" in fields
+        horizontal = "displacement" in fields and self.choppiness > 0
+        if slopes or "displacement" in fields:
+            packed = self._packed if slopes or horizontal else self._packed_height
+            scale = (weights * self.draft).astype(np.float32)[:, None, None]
+            packed = (packed[live] * scale).reshape(-1, packed.shape[-1])
+            for idx, sel in _blocks(pts, pos, self._reach[live]):
+                h, radial = self._wave_block(pts[idx], pos[sel], sel, packed)
+                height[idx] += h
+                if radial is not None:
+                    grad[idx] += radial[:, 0]
+                    if horizontal:
+                        horiz[idx] += radial[:, 1]
+        out = {}
+        if "displacement" in fields:
+            out["displacement"] = np.column_stack([self.choppiness * horiz, height])
+        if "gradient" in fields:
+            out["gradient"] = grad
+        if "normal" in fields:
+            n = np.column_stack([-grad, np.ones(m)])
+            out["normal"] = n / np.linalg.norm(n, axis=1)[:, None]
+        if "foam" in fields:
+            out["foam"] = np.zeros(m)
+            if self.foam_decay > 0:
+                out["foam"] = self._foam(pts, self.ages[live], weights, pos, speed)
+        return out
+
+    def _wave_block(self, p, src, sel, packed):
+        """Height (P,) and the radial fields as vectors (P, F − 1, 2) (None if the table holds
+        only heights) at points p from the emissions `sel` at `src`. Offsets from the block's
+        first point in float64, then float32 arithmetic (r to ~1e-4 m within a 1 km reach)."""
+        count = packed.shape[1] // 2
+        origin = p[0]
+        p32, s32 = (p - origin).astype(np.float32), (src - origin).astype(np.float32)
+        dx = p32[:, None, 0] - s32[None, :, 0]
+        dy = p32[:, None, 1] - s32[None, :, 1]
+        r = dx * dx
+        r += dy * dy
+        np.sqrt(r, out=r)
+        u = r * np.float32(1.0 / self._dr)
+        i = u.astype(np.int32)
+        np.minimum(i, np.int32(self._n_r - 2), out=i)
+        u -= i  # the fraction between node i and i + 1
+        i += (sel * (self._n_r - 1)).astype(np.int32)[None, :]
+        g = np.take(packed, i, axis=0)  # (P, E, 2·count): one row gather, ~2× faster than 2·count
+        value = g[..., :count]
+        value += u[..., None] * g[..., count:]
+        height = value[..., 0].sum(axis=1, dtype=np.float64)
+        if count == 1:
+            return height, None
+        # Radial fields point along (x − s)/r; they vanish at r = 0.
+        np.maximum(r, np.float32(1e-12), out=r)
+        dx /= r
+        dy /= r
+        radial = np.empty((len(p), count - 1, 2))
+        for f in range(1, count):
+            radial[:, f - 1, 0] = np.einsum("pe,pe->p", value[..., f], dx)
+            radial[:, f - 1, 1] = np.einsum("pe,pe->p", value[..., f], dy)
+        return height, radial
+
+    def _foam(self, pts, age, weights, pos, speed):
+        keep = np.flatnonzero(age <= _FOAM_AGES * self.foam_decay)
+        age, pos = age[keep], pos[keep]
+        width = self.radius + self.foam_spread * age
+        # Line density: the distance travelled per emission over the streak's √π·width.
+        density = speed[keep] * weights[keep] / (math.sqrt(math.pi) * width)
+        density *= np.exp(-age / self.foam_decay)
+        foam = np.zeros(len(pts))
+        for idx, sel in _blocks(pts, pos, _FOAM_WIDTHS * width):
+            d2 = (pts[idx, None, 0] - pos[sel][None, :, 0]) ** 2
+            d2 += (pts[idx, None, 1] - pos[sel][None, :, 1]) ** 2
+            d2 /= width[sel] ** 2
+            # Cut at the culling distance, so that the trail ends where `bounds` says.
+            foam[idx] = np.where(d2 < _FOAM_WIDTHS**2, np.exp(-d2), 0.0) @ density[sel]
+        return np.minimum(foam, 1.0)
+
+
+def _age_nodes(step, history):
+    """Quadrature ages (E,) in [0, history] and weights (E,): trapezoid rule at `step`, graded
+    near age 0 from step/16 up (a new ring's first moments curve faster than the alias bound
+    resolves: with the plain step, the static depression of a still patch comes out ~40 %
+    shallow); emissions fade out over the history's last fifth."""
+    ages, h = [0.0], step / 16.0
+    while ages[-1] < history:
+        ages.append(min(ages[-1] + h, history))
+        h = min(step, 1.3 * h)
+    ages = np.array(ages)
+    gaps = np.diff(ages)
+    weights = np.zeros(len(ages))
+    weights[:-1] += gaps / 2
+    weights[1:] += gaps / 2
+    fade_start = (1.0 - _HISTORY_FADE) * history
+    return ages, weights * _smooth_fade((ages - fade_start) / (_HISTORY_FADE * history))
+
+
+def _blocks(pts, src, reach):
+    """(point indices, source indices) per spatial cell of the points, each listing only the
+    sources whose reach touches the cell, split so that no block exceeds _PAIRS pairs."""
+    if len(pts) == 0 or len(src) == 0:
+        return
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    side = max(float(np.max(hi - lo)) / 8.0, 1e-6)
+    cells = np.floor((pts - lo) / side).astype(np.int64)
+    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
+    order = np.argsort(key, kind="stable")
+    starts = np.flatnonzero(np.diff(key[order], prepend=-1))
+    for a, z in zip(starts, np.append(starts[1:], len(order)), strict=True):
+        idx = order[a:z]
+        c_lo, c_hi = pts[idx].min(axis=0), pts[idx].max(axis=0)
+        gap = np.maximum(np.maximum(c_lo - src, src - c_hi), 0.0)
+        sel = np.flatnonzero(np.hypot(gap[:, 0], gap[:, 1]) < reach)
+        if not sel.size:
+            continue
+        rows = max(1, _PAIRS // len(sel))
+        for s in range(0, len(idx), rows):
+            yield idx[s : s + rows], sel
