@@ -59,6 +59,19 @@ def test_small_float_follows_the_analytic_surface():
     assert math.degrees(tilt_err) <= 1.0
 
 
+def test_an_off_centre_footprint_still_floats_the_origin():
+    # A 20 km swell is a plane over this 6 m hull: the fitted plane, read at the object's origin
+    # 5 m behind the footprint's centre, is the sea's height and slope there.
+    k = 2 * math.pi / 20000.0
+    swell = WaveSet([1.0], [[k, 0.0]], [math.sqrt(dispersion.GRAVITY * k)], [0.3], [0.0])
+    hull = buoyancy.Hull.box(6.0, 2.0, centre=(5.0, 0.0))
+    for t in (0.0, 7.0, 19.0):
+        pose = buoyancy.float_pose(swell, hull, t, [40.0, 3.0], heading=0.0)
+        theta = k * 40.0 - swell.omega[0] * t + 0.3
+        assert pose.heave == pytest.approx(math.cos(theta), abs=1e-4)
+        assert pose.pitch == pytest.approx(math.atan(-k * math.sin(theta)), abs=1e-6)
+
+
 @pytest.mark.parametrize("omega_tau", [0.5, 1.0, 2.0])
 def test_response_is_a_critically_damped_low_pass(omega_tau):
     # Linear wave (Q = 0): the heave with the response on must be the heave without it passed
@@ -150,6 +163,7 @@ def test_calm_sea_floats_level_at_the_draft():
         (lambda: buoyancy.Hull([[0, 0], [1, 1], [2, 2]]), "points"),
         (lambda: buoyancy.Hull([[0, 0], [1, 0]]), "points"),
         (lambda: buoyancy.Hull.box(1.0, 1.0, draft=math.inf), "draft"),
+        (lambda: buoyancy.Hull.box(1.0, 1.0, centre=(0.0, math.nan)), "centre"),
     ],
 )
 def test_degenerate_hulls_are_refused(make, name):

@@ -232,3 +232,10 @@ def test_folded_sea_stays_finite_and_says_where_it_did_not_converge():
     assert q.converged.mean() > 0.95
     assert np.all(q.residual[~q.converged] > query.DEFAULT_TOLERANCE)
     assert np.all(q.residual[q.converged] <= query.DEFAULT_TOLERANCE)
+
+
+def test_adapters_are_built_once_per_model_and_bounded_in_memory():
+    ocean = FFTOcean(OceanParams(resolution=32))
+    assert query.as_surface(ocean) is query.as_surface(ocean)
+    with pytest.raises(ValueError, match="^resolution = 32 needs .* lower resolution"):
+        query.FFTSurface(ocean, memory_budget=2**16)

@@ -70,13 +70,17 @@ class Hull:
         object.__setattr__(self, "draft", _check_number("draft", self.draft, -MAX_SIZE, MAX_SIZE))
 
     @classmethod
-    def box(cls, length, width, draft=0.0):
-        """The 4 corners and the centre of a `length` × `width` (m) footprint centred on the
-        origin, length along x (forward)."""
+    def box(cls, length, width, draft=0.0, centre=(0.0, 0.0)):
+        """The 4 corners and the centre of a `length` × `width` (m) footprint, length along x
+        (forward), centred on `centre` (local x, y; e.g. the middle of the object's bounding
+        box, which need not be its origin)."""
         half_l = _check_number("length", length, 0.0, MAX_SIZE, low_open=True) / 2
         half_w = _check_number("width", width, 0.0, MAX_SIZE, low_open=True) / 2
+        c = np.asarray(centre, dtype=np.float64)
+        if c.shape != (2,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"centre = {centre!r} must be two finite numbers (x, y) in metres")
         corners = [(half_l, half_w), (-half_l, half_w), (-half_l, -half_w), (half_l, -half_w)]
-        return cls(np.array(corners + [(0.0, 0.0)]), draft)
+        return cls(np.array(corners + [(0.0, 0.0)]) + c, draft)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

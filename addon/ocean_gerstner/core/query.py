@@ -20,6 +20,7 @@ query returns the one Newton reaches from its start and reports J so a caller ca
 """
 
 import dataclasses
+import weakref
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -32,6 +33,7 @@ DEFAULT_TOLERANCE = 1e-6  # metres of |x0 + D_h(x0) − p|: heights then err by 
 MAX_ITERATIONS = 30
 _CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves) temporaries
 _FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
+DEFAULT_MEMORY_BUDGET = 2**30  # bytes an FFTSurface may hold
 
 
 @runtime_checkable
@@ -114,9 +116,16 @@ class FFTSurface:
     the tile's FFT for up to a few dozen points per solve, which is what floating objects need;
     for thousands of points, evaluate the grid and interpolate instead (at a stated error)."""
 
-    def __init__(self, ocean):
-        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
+    def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET):
         n, half = ocean.resolution, ocean.resolution // 2
+        need = 16 * n * half * (8 + 8 + 3 + 4)  # multipliers, cached coefficients, tables
+        if need > memory_budget:
+            raise ValueError(
+                f"resolution = {n} needs about {need / 2**30:.1f} GiB for exact queries, over the "
+                f"budget of {memory_budget / 2**30:.1f} GiB: query an FFTOcean of lower resolution "
+                "with the same seed (it holds the same waves, less the shortest)"
+            )
+        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
         cols = slice(0, half)  # the ky = N/2 column is the Nyquist one: all zero
         kx, ky, omega = kx[:, cols], ky[:, cols], omega[:, cols]
         weight = np.full((1, half), 2.0)
@@ -214,15 +223,20 @@ class SurfaceSum:
 # Models the core has, with their adapters. A model that provides the Surface methods itself
 # needs no entry.
 ADAPTERS = {WaveSet: WaveSetSurface, FFTOcean: FFTSurface}
+_adapted = weakref.WeakKeyDictionary()  # model -> its adapter, built once per model
 
 
 def as_surface(model):
-    """`model` as a Surface: itself if it provides the protocol, else its adapter."""
+    """`model` as a Surface: itself if it provides the protocol, else its adapter (built once
+    per model object and reused while the model lives)."""
     if isinstance(model, Surface):
         return model
     for cls, adapter in ADAPTERS.items():
         if isinstance(model, cls):
-            return adapter(model)
+            surface = _adapted.get(model)
+            if surface is None:
+                _adapted[model] = surface = adapter(model)
+            return surface
     raise ValueError(
         f"model = {type(model).__name__} is not a Surface (displacement_and_jacobian, velocity, "
         f"period) and has no adapter; adapters exist for {', '.join(c.__name__ for c in ADAPTERS)}"

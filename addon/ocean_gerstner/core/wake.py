@@ -54,6 +54,7 @@ _FOAM_AGES = 7.0  # foam decay times after which a streak is dropped (e^{−7} <
 _FOAM_WIDTHS = 3.5  # streak widths beyond which its foam is dropped (e^{−12} < 1e-5)
 _PAIRS = 2**18  # (points × emissions) per block: bounds the temporaries to a few MB each
 _BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
+_GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up to the step
 
 
 def _check(name, value, low, high, unit, low_open=False):
@@ -123,18 +124,17 @@ class KelvinWake:
         k_hi = _KB_MAX / b
         omega_hi = float(dispersion.angular_frequency(k_hi, self.depth))
         self.step = _ALIAS_MARGIN * 2.0 * math.pi / (omega_hi + k_hi * u_max)
-        self.ages, self._weights = _age_nodes(self.step, self.history)
         self._ramp = 2.0 * math.pi / float(dispersion.angular_frequency(1.0 / b, self.depth))
         # Fastest waves kept: 2× the transverse wavelength of the top speed (or 4π·b if slower).
         k_lo = min(dispersion.GRAVITY / (2.0 * u_max**2) if u_max > 0 else math.inf, 0.5 / b)
         reach_speed = _REACH * float(dispersion.group_velocity(k_lo, self.depth))
-        self._reach = reach_speed * self.ages + _REACH_MIN * b
+        reach = reach_speed * self.history + _REACH_MIN * b
         self._dr = math.pi / (6.0 * k_hi)  # 12 nodes per shortest wavelength: linear in r
-        n_r = math.ceil(self._reach[-1] / self._dr) + 2
-        dk = math.pi / (1.5 * self._reach[-1])  # the k-sum's alias of a ring: at 3× its reach
+        n_r = math.ceil(reach / self._dr) + 2
+        dk = math.pi / (1.5 * reach)  # the k-sum's alias of a ring: at 3× its reach
         n_k = math.ceil(k_hi / dk)
         fields = 3 if self.choppiness > 0 else 2
-        e = len(self.ages)
+        e = math.ceil(self.history / self.step) + _GRADED_AGES
         # Per (r node, age): the float64 table and its node steps while building, the packed
         # float32 copies kept (all fields, height only) and a frame's weighted copy; plus the
         # build's Bessel blocks.
@@ -145,8 +145,11 @@ class KelvinWake:
                 f"{b:g} m needs about {need / 2**20:.0f} MiB of wake tables, over the budget of "
                 f"{memory_budget / 2**20:.0f} MiB: shorten history or enlarge radius"
             )
+        self.ages, self._weights = _age_nodes(self.step, self.history)
+        e = len(self.ages)
         self.table_bytes = n_r * e * (16 * fields + 8)
 
+        self._reach = reach_speed * self.ages + _REACH_MIN * b
         k = (np.arange(n_k) + 0.5) * dk
         omega = dispersion.angular_frequency(k, self.depth)
         weight = -(b * b / 2.0) * k * omega * np.exp(-0.25 * (k * b) ** 2) * dk
