@@ -100,6 +100,35 @@ def test_response_is_a_critically_damped_low_pass(omega_tau):
     assert abs(ratio - expected) < 0.01
 
 
+def test_a_moving_float_responds_at_the_encounter_frequency():
+    # Sailing at V along a linear wave's direction, a float meets crests at ω_e = ω − k·V; its
+    # response filters that frequency, 1/(1 − iω_eτ)² (phasor convention as above).
+    waves = _one_wave(qka=0.0)
+    hull = buoyancy.Hull.box(0.3, 0.15)
+    speed = 3.0
+    omega_e = OMEGA - K * speed
+    tau = 1.0 / omega_e
+
+    def track(t):
+        return speed * t * KHAT
+
+    times = np.linspace(50.0, 50.0 + 2 * 2 * math.pi / omega_e, 40, endpoint=False)
+    basis = np.column_stack([np.cos(omega_e * times), np.sin(omega_e * times)])
+
+    def phasor(response_time):
+        z = [
+            buoyancy.float_pose(waves, hull, t, track, DIRECTION, response_time=response_time).heave
+            for t in times
+        ]
+        c, s = np.linalg.lstsq(basis, np.array(z), rcond=None)[0]
+        return complex(c, s)
+
+    ratio = phasor(tau) / phasor(0.0)
+    expected = 1.0 / (1.0 - 1j * omega_e * tau) ** 2
+    print(f"moving float: gain {abs(ratio):.4f} at the encounter frequency (expected 0.5)")
+    assert abs(ratio - expected) < 0.01
+
+
 def test_a_frame_does_not_depend_on_the_frames_before():
     p = OceanParams(wind_speed=8.0, resolution=64, tile_size=100.0, choppiness=1.2, seed=3)
     hull = buoyancy.Hull.box(4.0, 1.5, draft=0.3)

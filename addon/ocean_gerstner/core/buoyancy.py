@@ -136,26 +136,28 @@ def float_pose(
     == heading); otherwise the yawed object is tilted by the shortest rotation onto the plane
     (a free body's small-tilt motion; its yaw then drifts slightly with the tilt).
     `response_time` τ (s, 0 = none) low-passes the plane as the module says, over
-    `response_samples` past times."""
+    `response_samples` past times (each costs one query of the hull points). For a moving
+    object, pass `position` and `heading` as functions of time (its animation): the past planes
+    are then fitted where and as the object was."""
     surface = query.as_surface(model)
     if not isinstance(hull, Hull):
         raise ValueError(f"hull = {hull!r} must be a Hull (e.g. Hull.box(length, width))")
     t = checks.time(t)
-    xy = np.asarray(position, dtype=np.float64)
-    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
-        raise ValueError(f"position = {position!r} must be two finite numbers (x, y) in metres")
-    heading = _check_number("heading", heading, -1e6, 1e6, unit="rad")
     tau = _check_number("response_time", response_time, 0.0, MAX_RESPONSE_TIME, unit="s")
     if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):
         raise ValueError(f"response_samples = {response_samples!r} must be an integer in [2, 256]")
-
-    c, s = math.cos(heading), math.sin(heading)
-    offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
-    design = np.column_stack([np.ones(len(offsets)), offsets])
-    fit = np.linalg.pinv(design)  # (3, P): the least-squares plane (a, b, c) from P heights
     lags, weights = response_weights(tau, response_samples)
-    heights = np.stack([query.heights(surface, xy + offsets, t - lag) for lag in lags])
-    a, gx, gy = fit @ (weights @ heights)
+    planes = []
+    for lag in lags:
+        xy, yaw = _where(position, heading, t - lag)
+        c, s = math.cos(yaw), math.sin(yaw)
+        offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
+        design = np.column_stack([np.ones(len(offsets)), offsets])
+        # Least-squares plane z = a + gx·dx + gy·dy around the origin, from the P heights.
+        planes.append(np.linalg.pinv(design) @ query.heights(surface, xy + offsets, t - lag))
+    a, gx, gy = weights @ np.array(planes)
+    xy, heading = _where(position, heading, t)
+    c, s = math.cos(heading), math.sin(heading)
 
     normal = np.array([-gx, -gy, 1.0]) / math.sqrt(1.0 + gx * gx + gy * gy)
     if lock_heading:
@@ -174,6 +176,15 @@ def float_pose(
         heave=float(a),
         normal=normal,
     )
+
+
+def _where(position, heading, t):
+    """The object's (x, y) and heading at time t: the values given, or their functions of t."""
+    xy = np.asarray(position(t) if callable(position) else position, dtype=np.float64)
+    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        raise ValueError(f"position = {xy!r} must be two finite numbers (x, y) in metres")
+    yaw = heading(t) if callable(heading) else heading
+    return xy, _check_number("heading", yaw, -1e6, 1e6, unit="rad")
 
 
 def _shortest_tilt(normal):

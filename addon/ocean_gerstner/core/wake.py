@@ -191,6 +191,10 @@ class KelvinWake:
         segment = np.searchsorted(self.times, tau, side="right") - 1
         return live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
 
+    def emission_count(self, t):
+        """How many emissions a frame at time t sums (its cost is this × the points in reach)."""
+        return len(self._emissions(checks.time(t))[0])
+
     def bounds(self, t):
         """(x_min, y_min, x_max, y_max) in metres outside which the wake is exactly zero at
         time t (the rings' reach and the foam streaks), or None if it is zero everywhere: pass

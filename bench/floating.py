@@ -1,0 +1,111 @@
+"""Cost and accuracy of the "things on the water" core (issue 12): `python -m bench.floating`.
+
+Prints, on this machine: the exact FFT query against the tile's bilinear sample, the Newton
+solver's evaluations, a floating pose's cost, and a Kelvin wake's build and frame cost for a
+500-sample path on 256² points. Times are the best of a few runs (the machine may be shared)."""
+
+import time
+
+import numpy as np
+
+from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, buoyancy, query, wake
+
+
+def _best_ms(f, repeats=5):
+    """Best time of f(i) over repeats i = 1..repeats, after a warm-up f(0); f may use i to
+    vary its time (a new frame)."""
+    f(0)
+    best = np.inf
+    for i in range(1, repeats + 1):
+        start = time.perf_counter()
+        f(i)
+        best = min(best, time.perf_counter() - start)
+    return best * 1e3
+
+
+def _choppy(resolution):
+    return OceanParams(
+        spectrum="jonswap", wind_speed=10.0, choppiness=1.5, resolution=resolution, seed=4
+    )
+
+
+def queries():
+    rng = np.random.default_rng(0)
+    for n in (128, 256, 512):
+        ocean = FFTOcean(_choppy(n))
+        surface = query.as_surface(ocean)
+        rest = rng.uniform(0, ocean.tile_size, (2000, 2))
+        d, jac = surface.displacement_and_jacobian(rest, 5.0)
+        tx = np.stack([1 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
+        ty = np.stack([jac[:, 0, 1], 1 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
+        normal = np.cross(tx, ty)
+        normal /= np.linalg.norm(normal, axis=1)[:, None]
+        bilinear = ocean.sample(rest, 5.0)
+        dz = np.abs(bilinear["displacement"][:, 2] - d[:, 2])
+        angle = np.degrees(np.arccos(np.clip((bilinear["normal"] * normal).sum(1), -1, 1)))
+        world = rng.uniform(0, ocean.tile_size, (5, 2))
+        exact = _best_ms(lambda i, w=world, s=surface: query.query(s, w, 0.01 * i))
+        frame = _best_ms(lambda i, o=ocean: o.evaluate(0.01 * i))
+        print(
+            f"FFT {n}²: bilinear sample vs exact: height max {dz.max() * 1e3:.1f} mm, "
+            f"RMS {np.sqrt(np.mean(dz**2)) * 1e3:.1f} mm; normal max {angle.max():.1f}°, "
+            f"RMS {np.sqrt(np.mean(angle**2)):.2f}°. Exact query of 5 points {exact:.1f} ms "
+            f"(one FFT frame of all fields: {frame:.1f} ms)"
+        )
+    for name, model in (
+        ("FFT 256², choppiness 1.5", FFTOcean(_choppy(256))),
+        ("Gerstner 32 waves, ΣQkA = 0.97", WaveSet.from_spectrum(_choppy(256), 32, 0.97)),
+    ):
+        q = query.query(model, rng.uniform(-500, 500, (2000, 2)), 8.0)
+        counts = np.bincount(q.iterations)
+        print(
+            f"{name}: points per number of model evaluations "
+            + ", ".join(f"{i}: {c}" for i, c in enumerate(counts) if c)
+            + f"; max residual {q.residual.max():.1e} m, all converged: {bool(q.converged.all())}"
+        )
+
+
+def floating():
+    hull = buoyancy.Hull.box(8.0, 3.0, draft=0.4)
+    for name, model in (
+        ("FFT 256²", FFTOcean(_choppy(256))),
+        ("Gerstner 64", WaveSet.from_spectrum(_choppy(256), 64, 0.8)),
+    ):
+        for tau in (0.0, 1.0):
+            ms = _best_ms(
+                lambda i, m=model, r=tau: buoyancy.float_pose(
+                    m, hull, i / 24, [10.0, 20.0], 0.5, response_time=r
+                )
+            )
+            print(f"float_pose on {name}, response_time {tau} s: {ms:.1f} ms")
+
+
+def wakes():
+    times = np.arange(500) / 24.0
+    for speed, radius in ((5.0, 1.0), (5.0, 0.5), (10.0, 1.0)):
+        s = speed * times
+        path = np.stack([s, 15.0 * np.sin(s / 40.0)], axis=1)
+        start = time.perf_counter()
+        w = wake.KelvinWake(times, path, radius=radius, history=20.0)
+        build = time.perf_counter() - start
+        t = times[-1] - 1.0
+        lo, hi = path.min(axis=0) - 30.0, path.max(axis=0) + 30.0
+        x, y = (np.linspace(lo[i], hi[i], 256) for i in (0, 1))
+        pts = np.stack(np.meshgrid(x, y, indexing="ij"), axis=-1).reshape(-1, 2)
+        live = w.emission_count(t)
+        cost = {
+            fields: _best_ms(lambda i, w=w, p=pts, f=fields, t=t: w.evaluate(p, t - i / 24, f), 2)
+            for fields in (wake.FIELDS, ("displacement",), ("foam",))
+        }
+        print(
+            f"wake, 500-sample path at {speed:g} m/s, radius {radius:g} m, history 20 s: "
+            f"{live} live emissions, build {build:.2f} s, {w.table_bytes / 2**20:.0f} MiB; "
+            f"256² points over {hi[0] - lo[0]:.0f} × {hi[1] - lo[1]:.0f} m: "
+            + ", ".join(f"{'+'.join(k)} {v:.0f} ms" for k, v in cost.items())
+        )
+
+
+if __name__ == "__main__":
+    queries()
+    floating()
+    wakes()
