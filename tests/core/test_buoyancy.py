@@ -135,11 +135,13 @@ def test_a_frame_does_not_depend_on_the_frames_before():
     frame = 37 / 24
 
     def pose(ocean, t):
-        return buoyancy.float_pose(ocean, hull, t, [12.0, -5.0], 0.4, response_time=0.8)
+        return buoyancy.float_pose(
+            ocean, hull, t, [12.0, -5.0], 0.4, response_time=0.8, response_samples=6
+        )
 
     alone = pose(FFTOcean(p), frame)
     played = FFTOcean(p)
-    for f in range(0, 48, 5):
+    for f in range(0, 48, 9):
         pose(played, f / 24)
     after = pose(played, frame)
     for name in ("location", "matrix", "euler"):

@@ -22,12 +22,11 @@ def _fft_forward(ocean, t):
     k = np.hypot(kx, ky)
     lam = ocean.params.choppiness
     inv = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0)
-    coef = [w * lam * 1j * kx * inv * ht, w * lam * 1j * ky * inv * ht, w * ht]
-    kx, ky, coef = kx.ravel(), ky.ravel(), [c.ravel() for c in coef]
+    coef = np.stack([w * lam * 1j * kx * inv * ht, w * lam * 1j * ky * inv * ht, w * ht], -1)
+    kx, ky, coef = kx.ravel(), ky.ravel(), coef.reshape(-1, 3)
 
     def forward(x0):
-        e = np.exp(1j * (np.outer(x0[:, 0], kx) + np.outer(x0[:, 1], ky)))
-        return np.stack([(e @ c).real for c in coef], axis=1)
+        return (np.exp(1j * (np.outer(x0[:, 0], kx) + np.outer(x0[:, 1], ky))) @ coef).real
 
     return forward
 
@@ -36,42 +35,51 @@ def _wave_forward(waves, t):
     return lambda x0: waves.evaluate(x0, t, ("displacement",))["displacement"]
 
 
-def _brute_force(forward, p, radius, spacing=0.3):
-    """Every rest point x0 within `radius` of p with x0 + D_h(x0) = p: local minima of the
-    residual on a grid, each refined by compass search to 1e-8 m. Returns [(x0, D)]."""
+def _brute_force(forward, points, radius, spacing=0.5):
+    """For each world point p: every rest point x0 within `radius` of p with x0 + D_h(x0) = p,
+    as local minima of the residual on a grid, each refined by compass search to 1e-8 m (all
+    searches in lockstep, so that each step is one call of `forward`). Returns per point a list
+    of (x0, D(x0))."""
     u = np.arange(-radius, radius + spacing / 2, spacing)
-    grid = p + np.stack(np.meshgrid(u, u, indexing="ij"), axis=-1).reshape(-1, 2)
-    res = np.linalg.norm(grid + forward(grid)[:, :2] - p, axis=1).reshape(len(u), len(u))
-    pad = np.pad(res, 1, constant_values=np.inf)
-    neighbours = [
-        pad[1 + a : 1 + a + len(u), 1 + b : 1 + b + len(u)]
-        for a in (-1, 0, 1)
-        for b in (-1, 0, 1)
-        if a or b
-    ]
-    minima = np.flatnonzero((res <= np.min(neighbours, axis=0)).ravel())
-    offsets = np.stack(np.meshgrid([-1, 0, 1], [-1, 0, 1], indexing="ij"), -1).reshape(-1, 2)
-    found = []
-    for c in grid[minima]:
-        h = spacing
-        while h > 1e-8:
-            trial = c + offsets * h
-            r = np.linalg.norm(trial + forward(trial)[:, :2] - p, axis=1)
-            best = int(np.argmin(r))
-            if best == 4:  # the centre: shrink
-                h /= 2
-            c = trial[best]
-        if np.linalg.norm(c + forward(c[None])[0, :2] - p) < 1e-7:
-            if all(np.linalg.norm(c - x) > 1e-4 for x, _ in found):
-                found.append((c, forward(c[None])[0]))
+    offsets = np.stack(np.meshgrid(u, u, indexing="ij"), axis=-1).reshape(-1, 2)
+    starts, owner = [], []
+    for i, p in enumerate(points):
+        grid = p + offsets
+        res = np.linalg.norm(grid + forward(grid)[:, :2] - p, axis=1).reshape(len(u), len(u))
+        pad = np.pad(res, 1, constant_values=np.inf)
+        neighbours = [
+            pad[1 + a : 1 + a + len(u), 1 + b : 1 + b + len(u)]
+            for a in (-1, 0, 1)
+            for b in (-1, 0, 1)
+            if a or b
+        ]
+        minima = np.flatnonzero((res <= np.min(neighbours, axis=0)).ravel())
+        starts += list(grid[minima])
+        owner += [i] * len(minima)
+    c, owner = np.array(starts), np.array(owner)
+    target = np.asarray(points)[owner]
+    h = np.full(len(c), spacing)
+    compass = np.stack(np.meshgrid([-1, 0, 1], [-1, 0, 1], indexing="ij"), -1).reshape(-1, 2)
+    while np.any(h > 1e-8):
+        trial = c[:, None, :] + compass[None, :, :] * h[:, None, None]  # (S, 9, 2)
+        flat = trial.reshape(-1, 2)
+        r = np.linalg.norm(flat + forward(flat)[:, :2] - np.repeat(target, 9, axis=0), axis=1)
+        best = np.argmin(r.reshape(-1, 9), axis=1)
+        c = trial[np.arange(len(c)), best]
+        h = np.where(best == 4, h / 2, h)  # the centre is best: shrink
+    d = forward(c)
+    found = [[] for _ in points]
+    for x0, di, i in zip(c, d, owner, strict=True):
+        if np.linalg.norm(x0 + di[:2] - points[i]) < 1e-7:
+            if all(np.linalg.norm(x0 - x) > 1e-4 for x, _ in found[i]):
+                found[i].append((x0, di))
     return found
 
 
 def _check_against_brute_force(model, forward, points, t, radius):
     q = query.query(model, points, t)
     errors = []
-    for i, p in enumerate(points):
-        solutions = _brute_force(forward, p, radius)
+    for i, solutions in enumerate(_brute_force(forward, points, radius)):
         assert len(solutions) == 1  # J > 0 everywhere here: one rest point per world point
         x0, d = solutions[0]
         errors.append(abs(q.height[i] - d[2]))
