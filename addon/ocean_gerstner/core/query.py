@@ -105,16 +105,19 @@ class WaveSetSurface:
 
 
 class FFTSurface:
-    """An FFTOcean as a Surface: its Fourier sum evaluated directly at the points, exact (the
-    bilinear `FFTOcean.sample` errs by centimetres in height and degrees in slope between nodes).
+    """An FFTOcean as a Surface: its Fourier sum evaluated directly at the points, exact to
+    rounding. (The bilinear `FFTOcean.sample` between nodes errs, on a 10 m/s JONSWAP sea at
+    choppiness 1.5 on a 256² tile of 200 m, by up to 5 cm (1 cm RMS) in height and 7° (1.9° RMS)
+    in the normal; Catmull-Rom interpolation still by 2.5 cm.)
 
     f(x) = Re Σ w·m(k)·h̃(k, t)·e^{ik·x} over the tile's half spectrum (w = 2 for ky > 0, 1 on the
     ky = 0 column, which holds both signs of kx), with the model's own multipliers m and
     h̃(k, t) = A·cos ωt + B·sin ωt, ∂h̃/∂t = ω(B·cos ωt − A·sin ωt) for the velocity (analytic).
-    e^{ik·x} = e^{ikx·x}·e^{iky·y} on the mode lattice, so one point costs one N × N/2 complex
-    matrix-vector product per field (N = resolution): ~0.1 ms at N = 256. That is cheaper than
-    the tile's FFT for up to a few dozen points per solve, which is what floating objects need;
-    for thousands of points, evaluate the grid and interpolate instead (at a stated error)."""
+    e^{ik·x} = e^{ikx·x}·e^{iky·y} on the mode lattice, so a point costs one N × N/2 complex
+    matrix-vector product per field (N = resolution): ~0.3 ms for the 8 fields at N = 256, plus
+    ~3 ms per time for the coefficients. A query of a hull's 5 points (4 evaluations) costs
+    about one FFT frame of the tile; for thousands of points the grid is cheaper, at the error
+    above."""
 
     def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET):
         n, half = ocean.resolution, ocean.resolution // 2

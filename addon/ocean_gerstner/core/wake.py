@@ -240,9 +240,8 @@ class KelvinWake:
             n = np.column_stack([-grad, np.ones(m)])
             out["normal"] = n / np.linalg.norm(n, axis=1)[:, None]
         if "foam" in fields:
-            out["foam"] = np.zeros(m)
-            if self.foam_decay > 0:
-                out["foam"] = self._foam(pts, self.ages[live], weights, pos, speed)
+            no_foam = self.foam_decay == 0
+            out["foam"] = np.zeros(m) if no_foam else self._foam(pts, live, weights, pos, speed)
         return out
 
     def _wave_block(self, p, src, sel, packed):
@@ -262,7 +261,8 @@ class KelvinWake:
         np.minimum(i, np.int32(self._n_r - 2), out=i)
         u -= i  # the fraction between node i and i + 1
         i += (sel * (self._n_r - 1)).astype(np.int32)[None, :]
-        g = np.take(packed, i, axis=0)  # (P, E, 2·count): one row gather, ~2× faster than 2·count
+        # (P, E, 2·count) in one row gather: ~2× faster than 2·count gathers of single values.
+        g = np.take(packed, i, axis=0)
         value = g[..., :count]
         value += u[..., None] * g[..., count:]
         height = value[..., 0].sum(axis=1, dtype=np.float64)
@@ -278,7 +278,8 @@ class KelvinWake:
             radial[:, f - 1, 1] = np.einsum("pe,pe->p", value[..., f], dy)
         return height, radial
 
-    def _foam(self, pts, age, weights, pos, speed):
+    def _foam(self, pts, live, weights, pos, speed):
+        age = self.ages[live]
         keep = np.flatnonzero(age <= _FOAM_AGES * self.foam_decay)
         age, pos = age[keep], pos[keep]
         width = self.radius + self.foam_spread * age
