@@ -28,6 +28,7 @@ import numpy as np
 from . import checks, phase
 from .fft_ocean import FFTOcean, unit_vectors
 from .gerstner import WaveSet
+from .report_waves import ReportWaves
 
 DEFAULT_TOLERANCE = 1e-6  # metres of |x0 + D_h(x0) − p|: heights then err by < slope × 1 µm
 MAX_ITERATIONS = 30
@@ -225,7 +226,8 @@ class SurfaceSum:
 
 # Models the core has, with their adapters. A model that provides the Surface methods itself
 # needs no entry.
-ADAPTERS = {WaveSet: WaveSetSurface, FFTOcean: FFTSurface}
+# The report's set carries its four waves in WaveSet's columns (ReportWaves' docstring).
+ADAPTERS = {WaveSet: WaveSetSurface, ReportWaves: WaveSetSurface, FFTOcean: FFTSurface}
 _adapted = weakref.WeakKeyDictionary()  # model -> its adapter, built once per model
 
 
