@@ -1,7 +1,5 @@
 """`python -m ocean_gerstner ...`: see cli.py."""
 
-import sys
+from .cli import run
 
-from .cli import main
-
-sys.exit(main())
+run()

@@ -112,14 +112,19 @@ def _fail(message):
     return 1
 
 
+_registered_here = False  # _ensure_registered() registered this package: exit unregisters it
+
+
 def _ensure_registered():
     """Register this package unless an installed copy (the extension) already is."""
+    global _registered_here
     import bpy
 
     if not hasattr(bpy.types.Object, "ocean_gerstner"):
         from . import register
 
         register()
+        _registered_here = True
 
 
 def _set_engine(scene, engine):
@@ -266,6 +271,51 @@ def cmd_render(args):
     return 0
 
 
+def exit_process(code):
+    """End the process with `code` the way every bpy wheel survives: unregister what this CLI
+    registered (4.5 deadlocks at exit otherwise), flush, and on Blender < 5.0 leave through
+    os._exit (4.2 segfaults in its own exit code even after unregister()). 5.0 exits cleanly."""
+    global _registered_here
+    if code is None or isinstance(code, int):
+        code = int(code or 0)
+    else:  # SystemExit("message"): printed, status 1, as sys.exit does
+        print(code, file=sys.stderr)
+        code = 1
+    if _registered_here:
+        _registered_here = False
+        try:
+            from . import unregister
+
+            unregister()
+        except Exception:
+            import traceback
+
+            traceback.print_exc()
+            code = code or 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (5, 0, 0):
+        os._exit(code)
+    sys.exit(code)
+
+
+def run(argv=None):
+    """main() as a process: argparse's exits and uncaught errors also leave by exit_process."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's errors and --help
+        code = exc.code
+    except KeyboardInterrupt:
+        code = 130
+    except Exception:  # a traceback, then the same safe exit
+        import traceback
+
+        traceback.print_exc()
+        code = 1
+    exit_process(code)
+
+
 def main(argv=None):
     if argv is None:
         argv = sys.argv[1:]
@@ -280,6 +330,6 @@ def main(argv=None):
 if __name__ == "__main__" and not __package__:
     # Run as a script (blender --python cli.py -- ...): import the package beside this file.
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
-    from ocean_gerstner.cli import main as package_main
+    from ocean_gerstner.cli import run as package_run
 
-    sys.exit(package_main())
+    package_run()
