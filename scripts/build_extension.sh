@@ -2,14 +2,21 @@
 # Build the extension zip with Blender's own extension CLI (shipped in the bpy wheel) and
 # validate it. The manifest is staged beside the add-on's __init__.py, as Blender requires.
 # Usage: bash scripts/build_extension.sh [OUTPUT_DIR]   (default dist/); prints the zip's path.
+# OCEAN_BUILD_PYTHON=/path/to/python builds and validates with that Python's bpy wheel (its own
+# blender_ext.py and tags), e.g. the Blender under test, instead of ./.venv's (bpy 5.0.1).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$root/scripts/venv.sh"
+if [ -n "${OCEAN_BUILD_PYTHON:-}" ]; then
+  python() { "$OCEAN_BUILD_PYTHON" "$@"; }
+else
+  source "$root/scripts/venv.sh"
+fi
 out="$(mkdir -p "${1:-$root/dist}" && cd "${1:-$root/dist}" && pwd)"
 # The wheel's Blender scripts live in site-packages/bpy/<version>/scripts (found without import).
 bpy_dir="$(python -c 'import sysconfig; print(sysconfig.get_paths()["platlib"])')/bpy"
 ext_cli="$(ls "$bpy_dir"/*/scripts/addons_core/bl_pkg/cli/blender_ext.py | head -n 1)"
 tags="$(ls "$bpy_dir"/*/scripts/modules/_bpy_internal/extensions/tags.py | head -n 1)"
+echo "extension CLI: $ext_cli" >&2
 stage="$(mktemp -d)"
 trap 'rm -rf "$stage"' EXIT
 cp -r "$root/addon/ocean_gerstner" "$stage/ocean_gerstner"

@@ -1,6 +1,7 @@
 """Shared set-up of the Blender tests (tests/blender, tests/render): the add-on registered
 once in this process, a factory-empty scene per test, helpers to run a fresh Python."""
 
+import atexit
 import os
 import pathlib
 import subprocess
@@ -52,9 +53,76 @@ def attribute(obj, name, width):
     return out.reshape(-1, width) if width > 1 else out
 
 
-def run_python(code_or_args, env=None, timeout=300):
-    """Run the venv's Python in a fresh process (a fresh Blender); returns CompletedProcess."""
-    args = ["-c", code_or_args] if isinstance(code_or_args, str) else list(code_or_args)
+def blender_exit_is_unsafe():
+    """True on the bpy wheels whose own exit code fails (measured, BLENDER_NOTES.md): 4.2
+    segfaults after Python's shutdown once the add-on was registered, even after
+    unregister(); 4.5 deadlocks unless everything was unregistered. 5.0 exits cleanly."""
+    bpy = sys.modules.get("bpy")
+    return bpy is not None and bpy.app.version < (5, 0, 0)
+
+
+def exit_at_shutdown(session):
+    """Where the bpy wheel's exit code is unsafe, end this process with the pytest session's
+    exit status once Python starts shutting down, after pytest has done everything, before
+    that code runs: registered after `import bpy`, this atexit handler runs before bpy's
+    (they run last-in, first-out)."""
+    if blender_exit_is_unsafe():
+
+        def _exit():
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(int(session.exitstatus))
+
+        atexit.register(_exit)
+
+
+# Runs a test's script (code or a file) in the subprocess, then leaves the way the Blender
+# under test survives: an error prints its traceback and exits 1, never a crash or a hang.
+_RUNNER = r"""
+import linecache, os, runpy, sys, traceback
+kind, target = sys.argv.pop(1), sys.argv.pop(1)
+status = 0
+try:
+    if kind == "code":
+        linecache.cache["<test script>"] = (len(target), None, target.splitlines(True), "")
+        exec(compile(target, "<test script>", "exec"), {"__name__": "__main__"})
+    else:
+        sys.argv[0] = target
+        runpy.run_path(target, run_name="__main__")
+except SystemExit as exc:
+    status = 0 if exc.code is None else exc.code
+    if not isinstance(status, int):
+        print(status, file=sys.stderr)
+        status = 1
+except BaseException:
+    traceback.print_exc()
+    status = 1
+sys.stdout.flush()
+sys.stderr.flush()
+bpy = sys.modules.get("bpy")
+if bpy is not None and bpy.app.version < (5, 0, 0):
+    os._exit(status)
+sys.exit(status)
+"""
+
+# A fresh process is given this long: far below a hang's cost, far above any test's needs
+# (the slowest, an EEVEE first render compiling its shaders in software, takes up to 80 s).
+SUBPROCESS_TIMEOUT = 120
+
+
+def run_python(code_or_args, env=None, timeout=SUBPROCESS_TIMEOUT):
+    """Run the venv's Python in a fresh process (a fresh Blender); returns CompletedProcess.
+    `code_or_args`: a script's code, or ["-c", code, *argv], [script.py, *argv] (both run
+    through _RUNNER, so they exit safely on every Blender), or ["-m", module, *argv] as is
+    (`-m ocean_gerstner` leaves through its own safe exit)."""
+    if isinstance(code_or_args, str):
+        args = ["-c", _RUNNER, "code", code_or_args]
+    elif code_or_args[0] == "-m":
+        args = list(code_or_args)
+    elif code_or_args[0] == "-c":
+        args = ["-c", _RUNNER, "code", *code_or_args[1:]]
+    else:
+        args = ["-c", _RUNNER, "file", *code_or_args]
     full_env = dict(os.environ, **(env or {}))
     return subprocess.run(
         [sys.executable, *args],

@@ -1,11 +1,14 @@
 """register()/unregister() leave nothing behind; the extension builds, validates, installs."""
 
 import json
+import os
 import pathlib
 import subprocess
+import sys
+import sysconfig
 
 import pytest
-from bpy_session import ROOT, run_python
+from bpy_session import ROOT, SUBPROCESS_TIMEOUT, run_python
 
 pytestmark = pytest.mark.blender
 
@@ -71,17 +74,22 @@ print("INSTALLED", user)
 
 
 def test_extension_builds_validates_installs_and_enables(tmp_path):
+    """Built and validated by the Blender under test: this interpreter's bpy wheel, its own
+    blender_ext.py and tags, then installed into it."""
     build = subprocess.run(
         ["bash", str(ROOT / "scripts" / "build_extension.sh"), str(tmp_path / "dist")],
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=300,
+        env=dict(os.environ, OCEAN_BUILD_PYTHON=sys.executable),
+        timeout=SUBPROCESS_TIMEOUT,
     )
     assert build.returncode == 0, build.stderr
     zip_path = pathlib.Path(build.stdout.strip().splitlines()[-1])
     assert zip_path.is_file() and zip_path.suffix == ".zip"
     assert "Success parsing TOML" in build.stderr  # the validate step ran and passed
+    # ...by the extension CLI of this interpreter's wheel:
+    assert f"extension CLI: {sysconfig.get_paths()['platlib']}/bpy/" in build.stderr
     script = tmp_path / "install.py"
     script.write_text(INSTALL)
     proc = run_python(
@@ -92,3 +100,13 @@ def test_extension_builds_validates_installs_and_enables(tmp_path):
     installed = tmp_path / "user" / "extensions" / "user_default" / "ocean_gerstner"
     assert (installed / "blender_manifest.toml").is_file()
     assert (installed / "presets" / "moderate_sea.json").is_file()
+
+
+def test_a_failing_script_exits_1_with_its_traceback_on_every_blender():
+    """run_python's scripts leave safely even when they fail with the add-on registered (4.2
+    would segfault at exit, 4.5 deadlock): status 1 and the traceback, within the timeout."""
+    proc = run_python(
+        "import bpy, ocean_gerstner\nocean_gerstner.register()\nraise ValueError('boom')\n"
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert "raise ValueError('boom')" in proc.stderr and "ValueError: boom" in proc.stderr

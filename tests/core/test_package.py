@@ -18,7 +18,9 @@ def test_imports_without_bpy():
         "from ocean_gerstner.core import OceanParams, FFTOcean, WaveSet, spectra, dispersion; "
         "print(sorted(m for m, v in sys.modules.items() if m.startswith('bpy') and v))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
     assert out.stdout.strip() == "[]"
 
 

@@ -162,7 +162,7 @@ bpy.ops.wm.save_as_mainfile(filepath=sys.argv[1])
 @pytest.mark.parametrize("engine", ["CYCLES", "EEVEE"])
 def test_preset_scene_with_foam_and_floor_renders_water_coloured(tmp_path, engine):
     """Built and saved in one process, rendered by the CLI in another (EEVEE's first render
-    compiles its shaders in software: 12-80 s)."""
+    compiles its shaders in software: 12-80 s, within run_python's timeout)."""
     blend = tmp_path / "sea.blend"
     proc = run_python(["-c", _PRESET_SCENE, str(blend)])
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -177,8 +177,7 @@ def test_preset_scene_with_foam_and_floor_renders_water_coloured(tmp_path, engin
             engine,
             "--out",
             str(tmp_path / "out"),
-        ],
-        timeout=400,
+        ]
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "frame 5 (1/1)" in proc.stdout and "s/frame" in proc.stdout
