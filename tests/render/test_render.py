@@ -80,3 +80,19 @@ def test_saved_blend_renders_the_same_frame_in_a_fresh_process(scene, tmp_path):
     assert "rendered 1 frames" in proc.stdout
     there = tmp_path / "there" / here.name
     np.testing.assert_array_equal(read_png(there), read_png(here))
+
+
+def test_lagoon_floor_shows_through_the_water_in_cycles(scene, tmp_path):
+    """The sandy floor 2.5 m down brightens the lagoon. On Blender 4.2 it stayed black in
+    Cycles: shadow rays skipped the water (`visible_shadow` off) but stayed inside its
+    volume, so neither sun nor sky reached the floor."""
+    import bpy
+
+    scene = _scene(preset="shallow_lagoon", vertex_resolution=48, render_vertex_resolution=48)
+    s = bpy.data.objects["Ocean"].ocean_gerstner
+    near = slice(0, SIZE[1] // 3)  # rows start at the bottom: water close under the camera
+    with_floor = read_png(_render(scene, 12, tmp_path / "floor"))[near].mean()
+    s.add_floor = False
+    deep = read_png(_render(scene, 12, tmp_path / "deep"))[near].mean()
+    print(f"lagoon near water: {with_floor:.3f} over the floor, {deep:.3f} without it")
+    assert with_floor > deep + 0.1
