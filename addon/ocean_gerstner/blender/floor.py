@@ -16,6 +16,11 @@ from .nodes import NodeBuilder, inp, out
 from .textures import write_image
 
 FLOOR_TAG = "ocean_gerstner_floor"
+# Cycles 4.2 keeps a shadow ray inside the volume of an object whose shadow visibility is off,
+# so the water's volume absorbs all sunlight and the floor renders black (4.5 and 5.0 do not):
+# there the water keeps casting shadows, and EEVEE 4.2 shades the floor a little (measured:
+# lagoon sea RGB 0.52 against 0.60).
+SHADOWLESS_WATER_OK = bpy.app.version >= (4, 5, 0)
 FLOOR_COLOR = (0.55, 0.47, 0.33, 1.0)  # wet sand
 MAX_CAUSTIC_RESOLUTION = 512
 
@@ -113,7 +118,7 @@ def ensure_floor(ocean_obj, collection):
     floor.location = (0.0, 0.0, -s.floor_depth)
     floor.hide_render = floor.hide_viewport = not s.add_floor
     # EEVEE would shadow the floor with the water plane: the caustic image carries that light.
-    ocean_obj.visible_shadow = not s.add_floor
+    ocean_obj.visible_shadow = not (s.add_floor and SHADOWLESS_WATER_OK)
     return floor
 
 

@@ -5,9 +5,13 @@ import math
 import bpy
 from mathutils import Euler, Vector
 
-from . import sun
+from . import floor, sun
 from .nodes import inp, out
 
+# 4.2 and 4.5 have no multiple-scattering sky and fall back to Nishita, whose hemisphere is 1.40×
+# darker (cos-weighted luminance 0.555 against 0.779, measured): scaled to match 5.0's frames
+# (means within 0.006); its hue stays a little warmer. In order of preference.
+SKY_BRIGHTNESS = {"MULTIPLE_SCATTERING": 1.0, "SINGLE_SCATTERING": 1.42, "NISHITA": 1.40}
 HORIZON_TAG = "ocean_gerstner_horizon"
 HORIZON_SCALE = 60.0  # the far sea reaches this many plane sizes: past any camera's horizon
 
@@ -47,10 +51,8 @@ def add_sky(scene, strength=0.15):
     tree.nodes.clear()
     sky = tree.nodes.new("ShaderNodeTexSky")
     offered = [item.identifier for item in sky.bl_rna.properties["sky_type"].enum_items]
-    for kind in ("MULTIPLE_SCATTERING", "SINGLE_SCATTERING", "NISHITA"):
-        if kind in offered:
-            sky.sky_type = kind
-            break
+    kind = next(k for k in SKY_BRIGHTNESS if k in offered)
+    sky.sky_type = kind
     if hasattr(sky, "sun_elevation"):
         sky.sun_disc = False
         sky.sun_elevation = sun.ELEVATION
@@ -58,7 +60,7 @@ def add_sky(scene, strength=0.15):
         # rotation 30° the sky is brightest at azimuth 60°).
         sky.sun_rotation = math.radians(90.0) - sun.AZIMUTH
     background = tree.nodes.new("ShaderNodeBackground")
-    inp(background, "Strength").default_value = strength
+    inp(background, "Strength").default_value = strength * SKY_BRIGHTNESS[kind]
     output = tree.nodes.new("ShaderNodeOutputWorld")
     tree.links.new(out(sky, "Color"), inp(background, "Color"))
     tree.links.new(out(background, "Background"), inp(output, "Surface"))
@@ -86,6 +88,7 @@ def add_horizon(ocean_obj, collection, material):
     horizon = bpy.data.objects.new(f"{ocean_obj.name} Horizon", mesh)
     horizon[HORIZON_TAG] = True
     horizon.parent = ocean_obj
-    horizon.visible_shadow = False  # it would shade the floor of lagoons from a low sun
+    # It would shade the floor of lagoons from a low sun (where Cycles allows it: floor.py).
+    horizon.visible_shadow = not floor.SHADOWLESS_WATER_OK
     collection.objects.link(horizon)
     return horizon
