@@ -8,7 +8,7 @@ through here before anything is applied).
 import functools
 import math
 
-from .core import OceanParams, models
+from .core import OceanParams, loop, models
 
 
 def ocean_params(s, render=False):
@@ -27,6 +27,7 @@ def ocean_params(s, render=False):
         float(s.choppiness),
         int(s.seed),
         s.jonswap_normalisation,
+        float(s.loop_period),
     )
 
 
@@ -44,6 +45,7 @@ def _params(
     choppiness,
     seed,
     jonswap_normalisation,
+    loop_period,
 ):
     return OceanParams(
         spectrum=spectrum,
@@ -58,6 +60,7 @@ def _params(
         choppiness=choppiness,
         seed=seed,
         jonswap_normalisation=jonswap_normalisation,
+        loop_period=loop_period,
     )
 
 
@@ -82,6 +85,12 @@ def engine_detail(s, render=False):
 def foam_settings(s):
     """(threshold, decay time) of the persistent foam, or None with foam off."""
     return (s.foam_threshold, s.foam_decay_time) if s.foam_enabled else None
+
+
+def check_loop(s, fps):
+    """ValueError naming loop_period unless the loop (if on) spans at least 2 scene frames."""
+    if s.loop_period and s.time_speed:
+        loop.check_period(float(s.loop_period), fps / abs(s.time_speed))
 
 
 def ocean_time(frame, fps, s):

@@ -83,6 +83,9 @@ class _Main:
         col = layout.column(align=True)
         col.prop(s, "time_offset")
         col.prop(s, "time_speed")
+        row = col.row(align=True)
+        row.prop(s, "loop_period", text="Loop")
+        row.prop(s, "loop_frames", text="Frames")
 
 
 def _draw_detail(layout, settings):

@@ -67,6 +67,25 @@ def _shading_changed(self, context):
         _changed(self, context)
 
 
+def _scene_frame_time(self):
+    """Ocean seconds per scene frame (0 without a scene)."""
+    scene = bpy.context.scene
+    if scene is None:
+        return 0.0
+    return abs(self.time_speed) * scene.render.fps_base / scene.render.fps
+
+
+def _get_loop_frames(self):
+    step = _scene_frame_time(self)
+    return round(self.loop_period / step) if step else 0
+
+
+def _set_loop_frames(self, frames):
+    step = _scene_frame_time(self)
+    if step:
+        self.loop_period = min(frames * step, RANGES["loop_period"].high)
+
+
 def _limits(key, kind=float, update=_changed, **props):
     """Property keywords with the range table's hard limits, slider span and default."""
     r = RANGES[key]
@@ -234,6 +253,20 @@ class OceanSettings(bpy.types.PropertyGroup):
         update=_changed,
     )
 
+    loop_period: FloatProperty(
+        name="Loop Period",
+        description="Ocean seconds after which the sea repeats exactly (frequencies quantised "
+        "to whole cycles per period); 0 = no loop",
+        **_limits("loop_period", unit="TIME_ABSOLUTE"),
+    )
+    loop_frames: IntProperty(
+        name="Loop Frames",
+        description="The loop period in scene frames (at the scene's frame rate and time speed)",
+        min=0,
+        get=_get_loop_frames,
+        set=_set_loop_frames,
+    )
+
     foam_enabled: BoolProperty(
         name="Foam",
         description="Compute foam where the surface folds (low Jacobian)",
@@ -311,7 +344,7 @@ class OceanSettings(bpy.types.PropertyGroup):
 PRESET_FIELDS = tuple(
     name
     for name in OceanSettings.__annotations__
-    if name not in {"is_ocean", "last_error", "preset"}
+    if name not in {"is_ocean", "last_error", "preset", "loop_frames"}
 )
 
 

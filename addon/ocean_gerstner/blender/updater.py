@@ -56,6 +56,7 @@ def _update(obj, scene, force):
     state = runtime.of(obj.data)  # this ocean's engines, prepared points and last write
     engine_key, engine = state.engine(model, translate.engine_detail(s, render), s.steepness)
     t = scene_time(scene, s)
+    translate.check_loop(s, scene.render.fps / scene.render.fps_base)
     data = obj.data
     foam_cfg = translate.foam_settings(s)
     caustics = floor.caustics_wanted(obj, render)

@@ -12,7 +12,7 @@ import threading
 
 import numpy as np
 
-from . import checks, dispersion, modes, phase, spectra
+from . import checks, dispersion, loop, modes, phase, spectra
 from .sampling import GridSampler
 
 FIELDS = ("displacement", "normal", "jacobian")
@@ -94,7 +94,8 @@ class FFTOcean:
         self._h0 = amp * (xr + 1j * xi)
         xr, xi = modes.gaussian_pairs(params.seed, -mx, -my)
         self._h0_mirror_conj = amp_mirror * (xr - 1j * xi)
-        self._omega = dispersion.angular_frequency(k, params.depth) * keep
+        omega = dispersion.angular_frequency(k, params.depth)
+        self._omega = loop.quantise(omega, params.loop_period) * keep
 
         safe_k = np.where(k > 0, k, 1.0)
         ikx, iky = 1j * kx * keep, 1j * ky * keep

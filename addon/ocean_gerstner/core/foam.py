@@ -1,12 +1,14 @@
 """Foam from surface compression: where the horizontal map's Jacobian J drops below a threshold
 the surface folds towards breaking (Tessendorf). Persistence is computed from a fixed lattice of
-past times, so the foam at time t is a function of t alone, not of which frames came before."""
+past times, so the foam at time t is a function of t alone, not of which frames came before.
+With a loop period T the lattice divides T and its indices wrap modulo T's step count, so foam
+made near the end of the loop fades on into its start: a looped bake has no foam jump."""
 
 import math
 
 import numpy as np
 
-from . import ranges
+from . import loop, ranges
 
 
 def check_settings(threshold, softness, decay_time):
@@ -33,7 +35,8 @@ def coverage(jacobian, threshold=THRESHOLD, softness=SOFTNESS):
 class FoamHistory:
     """Persistent foam: foam(t) = max(c(t), max_j c(t_j)·exp(−(t − t_j)/τ)) over lattice times
     t_j = (⌊t/Δ⌋ − j)·Δ within 3τ before t, c = coverage of J. `jacobian_at(t)` gives J on the
-    points; lattice values are cached (pure function values, so the cache changes speed only)."""
+    points; lattice values are cached (pure function values, so the cache changes speed only).
+    With `period` T > 0 (a looped sea) Δ divides T and t_j is taken modulo T."""
 
     def __init__(
         self,
@@ -43,16 +46,24 @@ class FoamHistory:
         decay_time=DECAY_TIME,
         step=None,
         cache_size=64,
+        period=0.0,
     ):
         check_settings(threshold, softness, decay_time)
+        period = loop.check_period(period)
         self._jacobian_at = jacobian_at
         self.threshold, self.softness, self.decay_time = threshold, softness, decay_time
-        self.step = step if step is not None else max(decay_time / 4.0, 1e-3)
+        self.step = loop.lattice_step(
+            period, step if step is not None else max(decay_time / 4, 1e-3)
+        )
+        # Lattice indices repeat every `_wrap` steps (one loop period); None: no loop.
+        self._wrap = round(period / self.step) if period else None
         self._cache = {}
         self._cache_size = cache_size
         self._window_cache = {}
 
     def _lattice_coverage(self, index):
+        if self._wrap:
+            index %= self._wrap
         c = self._cache.get(index)
         if c is None:
             c = coverage(self._jacobian_at(index * self.step), self.threshold, self.softness)
@@ -65,6 +76,8 @@ class FoamHistory:
         """max_j c(t_j)·exp(−(t_last − t_j)/τ) over the lattice window ending at index `last`:
         a function of `last` alone, so caching it keeps foam order-independent and a frame
         costs one fade and one maximum instead of one per lattice time."""
+        if self._wrap:
+            last %= self._wrap
         m = self._window_cache.get(last)
         if m is None:
             count = math.ceil(3.0 * self.decay_time / self.step)

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from . import checks, dispersion, phase, ranges, spectra, spreading
+from . import checks, dispersion, loop, phase, ranges, spectra, spreading
 from .fft_ocean import unit_vectors
 from .report_waves import ReportWaves
 
@@ -80,6 +80,8 @@ class WaveSet:
         # One frequency drawn inside each bin (the end bins' tails add energy, not range).
         u = rng.random(count) if count > 1 else np.full(1, 0.5)
         omega = np.exp(np.log(edges[:-1]) + u * np.diff(np.log(edges)))
+        # A loop quantises ω before k is taken from it: the dispersion relation stays exact.
+        omega = loop.quantise(omega, params.loop_period)
 
         theta = _stratified_directions(params, omega, spectra.peak_frequency(params), rng)
         direction = params.wind_direction + theta
@@ -96,6 +98,10 @@ class WaveSet:
         Froude scale: a report_waves.ReportWaves (same evaluate, at and len as a WaveSet, plus
         the printed N, B, T; its WaveSet-form columns feed code written for WaveSet's)."""
         return ReportWaves(scale)
+
+    def retimed(self, omega):
+        """The same waves with new angular frequencies (M,) (core.loop)."""
+        return WaveSet(self.amplitude, self.wavevector, omega, self.phase, self.steepness)
 
     def evaluate(self, points_xy, t, fields=FIELDS, dtype=np.float64):
         """Fields at (M, 2) rest points and time t: "displacement" (M, 3) m, unit "normal",

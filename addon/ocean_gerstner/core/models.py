@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-from . import foam, lod
+from . import foam, lod, loop
 from .fft_ocean import FFTOcean
 from .gerstner import WaveSet, point_table_bytes
 from .params import OceanParams
@@ -36,6 +36,7 @@ class Detail:
     min_wavelength: float  # m: shorter waves are not drawn (they would alias on the mesh)
     vertex_spacing: float  # m
     limited_by_mesh: bool  # the resolution was lowered to what the mesh can show
+    loop_period: float = 0.0  # s: the sea repeats after this (core.loop); 0 = no loop
 
 
 class WaveModel:
@@ -54,7 +55,8 @@ class WaveModel:
     def choose_detail(cls, params, vertex_spacing, wave_count, tolerance=None):
         """The Detail for a mesh with this vertex spacing (m); `tolerance` (a fraction of Hs,
         or None for the user's values) lets the error budget of core.lod choose instead."""
-        return _choose_detail(cls, params, float(vertex_spacing), int(wave_count), tolerance)
+        detail = _choose_detail(cls, params, float(vertex_spacing), int(wave_count), tolerance)
+        return dataclasses.replace(detail, loop_period=params.loop_period)
 
     @classmethod
     def _detail(cls, params, spacing, wave_count, tolerance):
@@ -132,7 +134,9 @@ class FFTModel(WaveModel):
         def jacobian_at(s):
             return self.ocean.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
 
-        return foam.FoamHistory(jacobian_at, threshold=threshold, decay_time=decay_time)
+        return foam.FoamHistory(
+            jacobian_at, threshold=threshold, decay_time=decay_time, period=self.detail.loop_period
+        )
 
     def evaluate(self, prepared, t, foam_history=None, jacobian=False):
         want_jacobian = jacobian or foam_history is not None
@@ -154,7 +158,7 @@ class _WaveSetModel(WaveModel):
 
     def __init__(self, detail, steepness):
         super().__init__(detail, steepness)
-        self.waves = self._waves(detail, steepness)
+        self.waves = loop.looped(self._waves(detail, steepness), detail.loop_period)
 
     def _waves(self, detail, steepness):
         raise NotImplementedError
@@ -170,7 +174,9 @@ class _WaveSetModel(WaveModel):
         def jacobian_at(s):
             return prepared.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
 
-        return foam.FoamHistory(jacobian_at, threshold=threshold, decay_time=decay_time)
+        return foam.FoamHistory(
+            jacobian_at, threshold=threshold, decay_time=decay_time, period=self.detail.loop_period
+        )
 
     def evaluate(self, prepared, t, foam_history=None, jacobian=False):
         want_jacobian = jacobian or foam_history is not None
@@ -221,7 +227,7 @@ class ReportModel(_WaveSetModel):
 
     @classmethod
     def key(cls, detail, steepness):
-        return (cls.name,)
+        return (cls.name, detail.loop_period)
 
     def _waves(self, detail, steepness):
         return WaveSet.seed_report()

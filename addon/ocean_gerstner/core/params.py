@@ -53,6 +53,8 @@ class OceanParams:
     seed: int = ranges.default("seed")
     # JONSWAP's (and TMA's) energy: the measured energy–fetch law, or the α fit (spectra.py).
     jonswap_normalisation: str = "energy_law"
+    # Seconds after which the sea repeats exactly (frequencies quantised, core.loop); 0 = off.
+    loop_period: float = ranges.default("loop_period")
 
     def __post_init__(self):
         for f in dataclasses.fields(self):

@@ -38,6 +38,8 @@ RANGES = {
     "resolution": Range(16, 4096, 256, integer=True),
     # 2**31 − 1: Blender's IntProperty is a signed 32-bit integer.
     "seed": Range(0, 2**31 - 1, 0, integer=True),
+    # seconds of ocean time after which the sea repeats; 0 = off (core.loop)
+    "loop_period": Range(0.0, 1e6, 0.0, soft_high=600.0),
     # Gerstner sets and level of detail
     "wave_count": Range(1, 4096, 64, integer=True, soft_high=1024),
     "steepness": Range(0.0, 1.0, 0.6),

@@ -19,6 +19,7 @@ the equations print it; the report's shader listing instead feeds each wave the 
 already displaced by the waves before it in its loop.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -78,6 +79,13 @@ class ReportWaves:
 
     def __len__(self):
         return self.amplitude.shape[0]
+
+    def retimed(self, omega):
+        """The same waves with new time frequencies φ_i (M,) rad/s (core.loop)."""
+        out = copy.copy(self)
+        out._phi = np.asarray(omega, dtype=np.float64).copy()
+        out.omega = out._phi.copy()
+        return out
 
     def evaluate(self, points_xy, t, fields=FIELDS, dtype=np.float64):
         """Fields at (M, 2) rest points and time t (s): "displacement" (M, 3), the unit "normal",
