@@ -4,6 +4,7 @@
     python -m ocean_gerstner render --preset moderate_sea --frames 1-24 --engine CYCLES \\
         --size 480x270 --samples 16 --out out/render
     python -m ocean_gerstner render --blend demo_blend/ocean_demo.blend --frames 1-48
+    python -m ocean_gerstner bake --blend scene.blend --frames 1-100 --jobs 2   (bake_cli.py)
 
 Under a real Blender the same arguments follow `--`:
     blender -b --factory-startup --python addon/ocean_gerstner/cli.py -- render --preset ...
@@ -55,6 +56,7 @@ def _samples(text):
 
 
 def parser():
+    from . import bake_cli
     from .core import models  # numpy only: the argument errors stay fast
 
     p = argparse.ArgumentParser(
@@ -105,6 +107,14 @@ def parser():
         default=pathlib.Path("out/render"),
         help="output folder for frame_####.png (default out/render)",
     )
+    r.add_argument(
+        "--format",
+        type=str.upper,
+        choices=("PNG", "EXR", "MP4"),
+        default="PNG",
+        help="PNG frames (default), multilayer OpenEXR frames, or an MP4/H.264 preview",
+    )
+    bake_cli.add_parser(sub, _frames)
     return p
 
 
@@ -135,7 +145,9 @@ def _set_engine(scene, engine):
     raise RuntimeError(f"this Blender offers none of {', '.join(names)}")
 
 
-def configure(scene, engine=None, size=None, samples=None, frames=None, denoise=None):
+def configure(
+    scene, engine=None, size=None, samples=None, frames=None, denoise=None, file_format="PNG"
+):
     """Render settings for headless CPU runs; None keeps the scene's value."""
     if engine is not None:
         _set_engine(scene, engine)
@@ -152,8 +164,9 @@ def configure(scene, engine=None, size=None, samples=None, frames=None, denoise=
             scene.cycles.samples = samples
     elif samples is not None:
         scene.eevee.taa_render_samples = samples
-    scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_mode = "RGB"
+    from .blender import output
+
+    output.set_format(scene, file_format)
     scene.render.use_lock_interface = True
 
 
@@ -185,9 +198,14 @@ def open_blend(path):
 
 
 def render_frames(scene, out_dir, log=print):
-    """Render scene.frame_start..frame_end to out_dir/frame_####.png. Each frame is written
-    into a hidden temporary folder beside it and renamed into place once complete."""
+    """Render scene.frame_start..frame_end to out_dir/frame_####.<ext> (a video: one
+    frame_A-B.mp4). Each file is written into a hidden temporary folder beside it and renamed
+    into place once complete."""
     import bpy
+
+    from .blender import output
+
+    video = output.is_video(scene)
 
     out_dir = pathlib.Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -204,7 +222,8 @@ def render_frames(scene, out_dir, log=print):
         frame = sc.frame_current
         src = pathlib.Path(sc.render.frame_path(frame=frame))
         dst = out_dir / src.name
-        os.replace(src, dst)
+        if not video:  # a video is still being written: moved once complete, below
+            os.replace(src, dst)
         written.append(dst)
         times.append(time.perf_counter())
         log(f"frame {frame} ({len(written)}/{total}) {times[-1] - times[-2]:.2f} s -> {dst}")
@@ -212,16 +231,21 @@ def render_frames(scene, out_dir, log=print):
     bpy.app.handlers.render_write.append(on_write)
     try:
         bpy.ops.render.render(animation=True)
+        if video:
+            movie = pathlib.Path(scene.render.frame_path(frame=first))
+            os.replace(movie, out_dir / movie.name)
+            written[:] = [out_dir / movie.name]
     finally:
         bpy.app.handlers.render_write.remove(on_write)
         for leftover in tmp.iterdir():
             leftover.unlink()
         tmp.rmdir()
     elapsed = times[-1] - times[0]
+    frames = len(times) - 1
     log(
-        f"rendered {len(written)} frames ({scene.render.engine}, "
+        f"rendered {frames} frames ({scene.render.engine}, "
         f"{scene.render.resolution_x}x{scene.render.resolution_y}) in {elapsed:.1f} s, "
-        f"{elapsed / max(len(written), 1):.2f} s/frame, to {out_dir}"
+        f"{elapsed / max(frames, 1):.2f} s/frame, to {out_dir}"
     )
     return written
 
@@ -243,12 +267,17 @@ def cmd_presets():
 
 
 def cmd_render(args):
+    from . import bake_cli
+
     try:
         if args.blend is not None:
             if args.model is not None:
                 raise ValueError("--model applies to --preset scenes, not to --blend files")
             scene = open_blend(args.blend)
-            configure(scene, args.engine, args.size, args.samples, args.frames, args.denoise)
+            bake_cli.check_baked(scene)
+            configure(
+                scene, args.engine, args.size, args.samples, args.frames, args.denoise, args.format
+            )
         else:
             scene = build_preset_scene(args.preset or "moderate_sea", args.model)
             configure(
@@ -258,6 +287,7 @@ def cmd_render(args):
                 args.samples or 16,
                 args.frames or (1, 24),
                 bool(args.denoise),
+                args.format,
             )
         if scene.camera is None:
             raise ValueError("the scene has no camera to render from")
@@ -265,6 +295,15 @@ def cmd_render(args):
     except (ValueError, RuntimeError, OSError) as exc:
         return _fail(str(exc))
     return 0
+
+
+def cmd_bake(args):
+    from . import bake_cli
+
+    try:
+        return bake_cli.run(args, open_blend, build_preset_scene)
+    except (ValueError, RuntimeError, OSError) as exc:
+        return _fail(str(exc))
 
 
 def main(argv=None):
@@ -275,6 +314,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     if args.command == "presets":
         return cmd_presets()
+    if args.command == "bake":
+        return cmd_bake(args)
     return cmd_render(args)
 
 

@@ -21,7 +21,10 @@ def cli(*args):
         (["render", "--engine", "LUXCORE"], "invalid choice: 'LUXCORE'"),
         (["render", "--model", "TROCHOID"], "invalid choice: 'TROCHOID'"),
         (["render", "--preset", "calm_lake", "--blend", "x.blend"], "not allowed with"),
-        (["bake"], "invalid choice: 'bake'"),
+        (["bake"], "one of the arguments --blend --preset is required"),
+        (["bake", "--blend", "x.blend", "--chunk", "3/2"], "chunk = '3/2'"),
+        (["bake", "--blend", "x.blend", "--jobs", "0"], "jobs = '0'"),
+        (["bake", "--blend", "x.blend", "--jobs", "2", "--chunk", "1/2"], "not allowed with"),
         ([], "required"),
     ],
 )

@@ -33,7 +33,8 @@ for _ in range(10):
     ocean_gerstner.register()
     registered.append(state())
     ocean_gerstner.unregister()
-print("RESULT" + json.dumps({"before": before, "registered": registered[-1], "after": state()}))
+print("RESULT" + json.dumps({"before": before, "registered": registered[-1], "after": state(),
+                            "count": len(_CLASSES)}))
 """
 
 
@@ -42,7 +43,8 @@ def test_ten_register_cycles_leave_nothing_behind():
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.split("RESULT", 1)[1])
     before, during, after = result["before"], result["registered"], result["after"]
-    assert during["property"] and during["menu"] and len(during["classes"]) == 10
+    assert during["property"] and during["menu"] and len(during["classes"]) == result["count"]
+    assert result["count"] >= 14  # add, presets, panels, and the bake and playback ones
     assert sum(during["handlers"].values()) > sum(before["handlers"].values())
     assert after == before
     assert not after["property"] and not after["menu"] and after["classes"] == []

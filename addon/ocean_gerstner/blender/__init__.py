@@ -2,9 +2,9 @@
 
 import bpy
 
-from . import operators, panels, properties, updater
+from . import bake_ui, operators, panels, properties, updater
 
-_CLASSES = operators.CLASSES + panels.CLASSES
+_CLASSES = operators.CLASSES + panels.CLASSES + bake_ui.CLASSES
 
 
 def register():

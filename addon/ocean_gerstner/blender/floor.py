@@ -128,11 +128,17 @@ def caustics_wanted(ocean_obj, rendering):
 
 def update_caustics(ocean_obj, sun, result, grid_n):
     """Write the floor's caustic image from this frame's fields, lit by `sun` (world-space unit
-    vector towards it, see sun.scene_sun). FFT: the periodic tile (its
-    "tile" fields); Gerstner: the mesh's grid_n × grid_n vertices, taken as one tile (light
-    leaving one edge re-enters at the other, a small error at the plane's rim only)."""
+    vector towards it, see sun.scene_sun)."""
+    image, offset, period = caustic_field(ocean_obj, sun, result, grid_n)
+    _show(find_floor(ocean_obj), write_image(caustic_image_name(ocean_obj), image), offset, period)
+
+
+def caustic_field(ocean_obj, sun, result, grid_n):
+    """(image (R, R) indexed [x, y], offset (x, y), period) of the floor's caustics for this
+    frame's fields. FFT: the periodic tile (its "tile" fields); Gerstner: the mesh's
+    grid_n × grid_n vertices, taken as one tile (light leaving one edge re-enters at the other,
+    a small error at the plane's rim only)."""
     s = ocean_obj.ocean_gerstner
-    floor = find_floor(ocean_obj)
     tile = result.get("tile")
     if tile is not None:
         disp, normal, jac = tile["displacement"], tile["normal"], tile["jacobian"]
@@ -152,4 +158,4 @@ def update_caustics(ocean_obj, sun, result, grid_n):
         image = caustics.caustic_image(
             disp, normal, period, s.floor_depth, local_sun, resolution=res, jacobian=jac
         )
-    _show(floor, write_image(caustic_image_name(ocean_obj), image), offset, period)
+    return image, offset, period

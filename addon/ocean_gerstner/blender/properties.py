@@ -267,6 +267,31 @@ class OceanSettings(bpy.types.PropertyGroup):
         set=_set_loop_frames,
     )
 
+    playback: EnumProperty(
+        name="Playback",
+        items=(
+            ("LIVE", "Live", "The add-on evaluates the waves every frame"),
+            (
+                "BAKED",
+                "Baked",
+                "Blender-native nodes play the baked image sequences (renders without the add-on)",
+            ),
+        ),
+        default="LIVE",
+        options=set(),
+    )
+    bake_folder: StringProperty(
+        name="Bake Folder",
+        description="Where the bake goes (empty: //ocean_bake/<object> beside the .blend)",
+        default="",
+        subtype="DIR_PATH",
+    )
+    bake_float32: BoolProperty(
+        name="Full Float",
+        description="Bake 32-bit float EXRs (default 16-bit half float)",
+        default=False,
+    )
+
     foam_enabled: BoolProperty(
         name="Foam",
         description="Compute foam where the surface folds (low Jacobian)",
@@ -344,7 +369,16 @@ class OceanSettings(bpy.types.PropertyGroup):
 PRESET_FIELDS = tuple(
     name
     for name in OceanSettings.__annotations__
-    if name not in {"is_ocean", "last_error", "preset", "loop_frames"}
+    if name
+    not in {
+        "is_ocean",
+        "last_error",
+        "preset",
+        "loop_frames",
+        "playback",
+        "bake_folder",
+        "bake_float32",
+    }
 )
 
 

@@ -49,6 +49,8 @@ def scene_time(scene, settings):
 
 def _update(obj, scene, force):
     s = obj.ocean_gerstner
+    if s.playback == "BAKED":  # Geometry Nodes play the bake (blender/playback.py)
+        return False
     render = rendering()
     n = translate.vertex_count(s, render)
     size = s.size

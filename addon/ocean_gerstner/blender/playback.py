@@ -1,0 +1,222 @@
+"""Baked playback with stock Blender: an ocean switched to "Baked" is driven by Blender-native
+nodes only, so its .blend renders on a Blender without this add-on.
+
+- The mesh rests flat (the add-on's handler skips baked oceans).
+- A Geometry Nodes modifier ("Ocean Bake") reads the baked image sequences with GN's Image
+  Texture node, whose Frame input (measured on 4.2.23 and 5.0.1: it selects the file's frame
+  number of a SEQUENCE image; a missing file reads 0, no crash) is the scene frame (wrapped
+  into the baked range for a loop); it displaces the grid and stores the normal and foam as
+  the `ocean_normal` / `ocean_foam` point attributes the water material already reads.
+- The floor's caustic Image Texture shows the caustics sequence (auto refresh, frame offset).
+
+Images sample the tile at (x/L + 1/2N) (REPEAT) for a tiled bake, the vertex grid at its pixel
+centres (EXTEND) otherwise, with linear interpolation: the live updater's bilinear gather.
+"""
+
+import bpy
+import numpy as np
+
+from . import bake, floor, runtime, updater
+from . import mesh as ocean_mesh
+from .nodes import NodeBuilder, inp, out
+
+MODIFIER = "Ocean Bake"
+ATTRIBUTES = {"normal": ocean_mesh.NORMAL_ATTR, "foam": ocean_mesh.FOAM_ATTR}
+
+
+def _image_name(obj, field):
+    return f"{obj.name} Baked {field}"
+
+
+def folder_of(obj):
+    return obj.ocean_gerstner.bake_folder or bake.default_dir(obj)
+
+
+def check(obj, scene, read_images=True):
+    """The manifest of obj's bake if it is complete and matches the current settings, else
+    BakeError naming the missing or unreadable file or saying the bake is stale. Without
+    `read_images` (the panel's redraws) no image is opened."""
+    folder = folder_of(obj)
+    out_dir = bake.resolve_dir(folder)
+    manifest = bake.read_manifest(out_dir)
+    if manifest is None:
+        raise bake.BakeError(
+            f"no bake of {obj.name!r}: {str(out_dir / bake.MANIFEST)!r} is missing"
+        )
+    plan = bake.Plan(obj, scene, manifest.get("precision", "half"))
+    if manifest["checksum"] != plan.checksum:
+        raise bake.BakeError(
+            f"the bake in {str(out_dir)!r} was made with other settings (checksum "
+            f"{manifest['checksum'][:12]}, now {plan.checksum[:12]}): re-bake"
+        )
+    first, last = manifest["frames"]
+    for field in manifest["fields"]:
+        for frame in range(first, last + 1):
+            path = out_dir / bake.field_file(field, frame)
+            if not path.is_file():
+                raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
+        for frame in sorted({first, last}) if read_images else ():
+            _check_readable(out_dir / bake.field_file(field, frame), field, manifest)
+    return manifest
+
+
+def _check_readable(path, field, manifest):
+    image = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        size = tuple(image.size)
+        has_data = image.has_data or size != (0, 0)
+    finally:
+        bpy.data.images.remove(image)
+    want = manifest["cascades"][0]["resolution"]
+    if field == "caustics":  # caustics are at most floor.MAX_CAUSTIC_RESOLUTION wide
+        want = min(want, floor.MAX_CAUSTIC_RESOLUTION)
+    if not has_data or size != (want, want):
+        raise bake.BakeError(
+            f"baked file {str(path)!r} is corrupt or of another bake: {size[0]}×{size[1]} "
+            f"pixels, expected {want}×{want}"
+        )
+
+
+def stale_message(obj, scene):
+    """Why obj's baked playback cannot be trusted (None when it can): for the panel."""
+    try:
+        check(obj, scene, read_images=False)
+    except (bake.BakeError, ValueError) as exc:
+        return str(exc)
+    return None
+
+
+def use_baked(obj, scene):
+    """Switch `obj` to baked playback (BakeError, and nothing changed, when the bake is
+    missing, incomplete, corrupt or stale)."""
+    manifest = check(obj, scene)
+    s = obj.ocean_gerstner
+    n = manifest["parameters"]["vertices"]
+    with runtime.suspended():
+        images = {f: _sequence(obj, f, manifest) for f in manifest["fields"]}
+        _rest_mesh(obj.data, s.size, n)
+        group = _node_group(obj, manifest, images)
+        mod = obj.modifiers.get(MODIFIER) or obj.modifiers.new(MODIFIER, "NODES")
+        mod.node_group = group
+        if "caustics" in images and floor.find_floor(obj) is not None:
+            _show_caustics(obj, images["caustics"], manifest)
+        s.playback = "BAKED"
+    runtime.clear()
+
+
+def use_live(obj, scene):
+    """Back to the add-on's live frame handler."""
+    s = obj.ocean_gerstner
+    with runtime.suspended():
+        mod = obj.modifiers.get(MODIFIER)
+        if mod is not None:
+            group = mod.node_group
+            obj.modifiers.remove(mod)
+            if group is not None and group.users == 0:
+                bpy.data.node_groups.remove(group)
+        s.playback = "LIVE"
+    runtime.clear()
+    updater.update_object(obj, scene, force=True)
+
+
+def _rest_mesh(mesh, size, n):
+    ocean_mesh.ensure_grid(mesh, size, n)
+    co = np.zeros((n * n, 3), dtype=np.float32)
+    co[:, :2] = ocean_mesh.rest_xy(size, n)
+    up = np.zeros_like(co)
+    up[:, 2] = 1.0
+    ocean_mesh.write(mesh, co, up, np.zeros(n * n, np.float32))
+
+
+def _sequence(obj, field, manifest):
+    """The image sequence of one baked field, by the manifest's (relative) folder."""
+    name = _image_name(obj, field)
+    old = bpy.data.images.get(name)
+    if old is not None:
+        bpy.data.images.remove(old)
+    first = manifest["frames"][0]
+    path = f"{manifest['folder']}/{bake.field_file(field, first)}"
+    image = bpy.data.images.load(bpy.path.abspath(path), check_existing=False)
+    image.name = name
+    image.filepath = path  # stays relative to the .blend
+    image.source = "SEQUENCE"
+    image.colorspace_settings.name = "Non-Color"
+    return image
+
+
+def _node_group(obj, manifest, images):
+    name = f"{obj.name} {MODIFIER}"
+    group = bpy.data.node_groups.get(name)
+    if group is not None:
+        bpy.data.node_groups.remove(group)
+    group = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    group.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    b = NodeBuilder(group)
+    gin = b.node("NodeGroupInput", -1200, 0)
+    gout = b.node("NodeGroupOutput", 900, 0)
+    cascade = manifest["cascades"][0]
+    res, period = cascade["resolution"], cascade["period"]
+    ox, oy = cascade["origin"]
+    # Pixel a holds the node resting at origin + a·period/res: sample its centre.
+    scale = 1.0 / period
+    uv = b.node("ShaderNodeVectorMath", -900, -200, operation="MULTIPLY_ADD")
+    b.link(out(b.node("GeometryNodeInputPosition", -1100, -200), "Position"), inp(uv, "Vector"))
+    inp(uv, "Vector_001").default_value = (scale, scale, 0.0)
+    inp(uv, "Vector_002").default_value = (0.5 / res - ox * scale, 0.5 / res - oy * scale, 0.0)
+    frame = out(b.node("GeometryNodeInputSceneTime", -1100, -400), "Frame")
+    first, last = manifest["frames"]
+    loop = manifest.get("loop_frames") or 0
+    if loop and last - first + 1 >= loop:  # play the baked loop again and again
+        wrapped = b.math("FLOORED_MODULO", b.math("SUBTRACT", frame, float(first)), float(loop))
+        frame = b.math("ADD", wrapped, float(first))
+    extension = "REPEAT" if cascade["tiled"] else "EXTEND"
+
+    def texture(field, y):
+        tex = b.node("GeometryNodeImageTexture", -600, y, interpolation="Linear")
+        tex.extension = extension
+        inp(tex, "Image").default_value = images[field]
+        b.link(out(uv, "Vector"), inp(tex, "Vector"))
+        b.link(frame, inp(tex, "Frame"))
+        return out(tex, "Color")
+
+    # The lookups read Position: attributes first, displacement last (after Set Position the
+    # Position field would be the displaced one).
+    geometry = gin.outputs[0]
+    x = -200
+    for field in ("normal", "foam"):
+        if field not in images:
+            continue
+        value = texture(field, -300 if field == "normal" else -600)
+        store = b.node("GeometryNodeStoreNamedAttribute", x, 0, domain="POINT")
+        store.data_type = "FLOAT_VECTOR" if field == "normal" else "FLOAT"
+        inp(store, "Name").default_value = ATTRIBUTES[field]
+        if field == "normal":  # bilinear blends of unit vectors are a little short
+            norm = b.node("ShaderNodeVectorMath", x - 150, -300, operation="NORMALIZE")
+            b.link(value, inp(norm, "Vector"))
+            value = out(norm, "Vector")
+        b.link(geometry, inp(store, "Geometry"))
+        b.link(value, inp(store, "Value"))
+        geometry = out(store, "Geometry")
+        x += 200
+    setpos = b.node("GeometryNodeSetPosition", x, 0)
+    b.link(geometry, inp(setpos, "Geometry"))
+    b.link(texture("displacement", 0), inp(setpos, "Offset"))
+    geometry = out(setpos, "Geometry")
+    b.link(geometry, gout.inputs[0])
+    return group
+
+
+def _show_caustics(obj, image, manifest):
+    first, last = manifest["frames"]
+    mat = floor.find_floor(obj).data.materials[0]
+    node = mat.node_tree.nodes.get("Caustics") if mat and mat.node_tree else None
+    if node is None:
+        return
+    node.image = image
+    user = node.image_user
+    user.frame_start = first
+    user.frame_offset = first - 1
+    user.frame_duration = manifest.get("loop_frames") or (last - first + 1)
+    user.use_cyclic = bool(manifest.get("loop_frames"))
+    user.use_auto_refresh = True
