@@ -6,12 +6,16 @@ tested) in any Python with numpy. Blender calls register()/unregister(), which l
 
 
 def register():
+    from . import cli
     from .blender import register as _register
 
     _register()
+    cli.register_command()
 
 
 def unregister():
+    from . import cli
     from .blender import unregister as _unregister
 
+    cli.unregister_command()
     _unregister()

@@ -128,7 +128,7 @@ def _ensure_registered():
     import bpy
 
     if not hasattr(bpy.types.Object, "ocean_gerstner"):
-        from . import register
+        from .blender import register
 
         register()
 
@@ -304,6 +304,36 @@ def cmd_bake(args):
         return bake_cli.run(args, open_blend, build_preset_scene)
     except (ValueError, RuntimeError, OSError) as exc:
         return _fail(str(exc))
+
+
+COMMAND = "ocean_gerstner"  # blender -b -c ocean_gerstner bake|render|presets ...
+_command_handle = None
+
+
+def blender_command(argv):
+    """`blender -b -c ocean_gerstner ARGS`: the same arguments as `python -m ocean_gerstner`."""
+    try:
+        return main(list(argv))
+    except SystemExit as exc:  # argparse's --help and usage errors
+        return exc.code if isinstance(exc.code, int) else 1
+
+
+def register_command():
+    """Register blender_command with Blender 4.2+'s CLI (`-c`); a no-op on older Blenders."""
+    import bpy
+
+    global _command_handle
+    if _command_handle is None and hasattr(bpy.utils, "register_cli_command"):
+        _command_handle = bpy.utils.register_cli_command(COMMAND, blender_command)
+
+
+def unregister_command():
+    import bpy
+
+    global _command_handle
+    if _command_handle is not None:
+        bpy.utils.unregister_cli_command(_command_handle)
+        _command_handle = None
 
 
 def main(argv=None):
