@@ -132,11 +132,14 @@ def run(args, open_blend, build_preset_scene):
     return 0
 
 
-def check_baked(scene):
-    """BakeError naming the file or the stale bake of any ocean of `scene` playing a bake."""
+def check_baked(scene, switch=False):
+    """BakeError naming the file or the stale bake of any ocean of `scene` playing a bake; with
+    `switch`, every ocean is switched to its bake first."""
     from .blender import playback
     from .blender.oceans import ocean_objects
 
     for obj in ocean_objects(scene):
-        if obj.ocean_gerstner.playback == "BAKED":
+        if switch:
+            playback.use_baked(obj, scene)
+        elif obj.ocean_gerstner.playback == "BAKED":
             playback.check(obj, scene)

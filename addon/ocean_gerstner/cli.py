@@ -108,6 +108,11 @@ def parser():
         help="output folder for frame_####.png (default out/render)",
     )
     r.add_argument(
+        "--baked",
+        action="store_true",
+        help="--blend: play every ocean from its bake (refused if missing or stale)",
+    )
+    r.add_argument(
         "--format",
         type=str.upper,
         choices=("PNG", "EXR", "MP4"),
@@ -270,11 +275,13 @@ def cmd_render(args):
     from . import bake_cli
 
     try:
+        if args.blend is not None and args.model is not None:
+            raise ValueError("--model applies to --preset scenes, not to --blend files")
+        if args.blend is None and args.baked:
+            raise ValueError("--baked applies to --blend files, whose oceans have bakes")
         if args.blend is not None:
-            if args.model is not None:
-                raise ValueError("--model applies to --preset scenes, not to --blend files")
             scene = open_blend(args.blend)
-            bake_cli.check_baked(scene)
+            bake_cli.check_baked(scene, switch=args.baked)
             configure(
                 scene, args.engine, args.size, args.samples, args.frames, args.denoise, args.format
             )
