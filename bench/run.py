@@ -9,6 +9,7 @@ import sys
 import time
 
 from . import accuracy, baseline, blender_side, core_speedup
+from . import bake as bench_bake
 from . import models as bench_models
 from .common import git_revision, machine, versions
 
@@ -297,11 +298,12 @@ def write_results(ctx, path):
     ]
     for r in ctx["models"]:
         lines.append(f"| {r['model']} | {'on' if r['foam'] else 'off'} | {r['ms']:.2f} |")
-    lines.append("")
+    lines += ["", "## 5. Bake against Blender's Ocean bake, and baked playback", ""]
+    lines += [bench_bake.table(ctx["bake"]), ""]
     if ctx.get("baseline"):
         rev = ctx["baseline_revision"]
         lines += [
-            f"## 5. Per-frame update against {rev} (same run)",
+            f"## 6. Per-frame update against {rev} (same run)",
             "",
             f"`bench/baseline.py`: the add-on of {rev} (`git archive`) and this tree, each in",
             "fresh processes alternating over rounds, the same operator call (FFT, moderate_sea,",
@@ -330,6 +332,8 @@ def main(argv=None):
     acc = accuracy.run(quick=args.quick)
     print("per-frame update of each model at 256²")
     models = bench_models.run(quick=args.quick)
+    print("bake against Blender's Ocean bake; baked playback")
+    baked = bench_bake.run(log=lambda text: None, quick=args.quick)
     if args.baseline:
         print(f"per-frame update against {args.baseline}")
     base = baseline.run(args.baseline, quick=args.quick) if args.baseline else None
@@ -344,6 +348,7 @@ def main(argv=None):
         "blender": blender,
         "accuracy": acc,
         "models": models,
+        "bake": baked,
         "baseline": base,
         "baseline_revision": args.baseline,
         "elapsed": time.time() - start,

@@ -20,6 +20,7 @@ Every file is written to a temporary name in the same folder and renamed into pl
 killed bake leaves complete frames and no half-written EXR; a re-run skips complete frames.
 """
 
+import concurrent.futures
 import hashlib
 import json
 import os
@@ -330,16 +331,26 @@ def bake(
 
 
 def _bake_frames(plan, out, frames, progress):
+    """Evaluate and write `frames`. The next frame is evaluated (numpy only, no bpy) on a worker
+    thread while this one's EXRs are written: Blender's EXR writer and numpy's FFT overlap."""
     s = plan.obj.ocean_gerstner
     engine = plan.model(plan.detail, s.steepness)
     rest = ocean_mesh.rest_xy(s.size, plan.n)
     prepared = engine.prepare(rest)
     history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
+    times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
+
+    def evaluate(t):
+        return engine.evaluate(prepared, t, history, jacobian=plan.caustics)
+
     writer = _Writer(plan.precision)
+    pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
     try:
+        pending = pool.submit(evaluate, times[0])
         for done, frame in enumerate(frames, 1):
-            t = translate.ocean_time(frame, plan.fps, s)
-            result = engine.evaluate(prepared, t, history, jacobian=plan.caustics)
+            result = pending.result()
+            if done < len(frames):
+                pending = pool.submit(evaluate, times[done])
             grid = result["tile"] if plan.tiled else _vertex_grid(result, plan.n)
             for name in plan.fields:
                 if name == "caustics":
@@ -350,6 +361,7 @@ def _bake_frames(plan, out, frames, progress):
             if progress is not None:
                 progress(done, len(frames), frame)
     finally:
+        pool.shutdown(wait=True, cancel_futures=True)
         writer.close()
 
 
