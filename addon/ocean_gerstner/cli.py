@@ -4,6 +4,7 @@
     python -m ocean_gerstner render --preset moderate_sea --frames 1-24 --engine CYCLES \\
         --size 480x270 --samples 16 --out out/render
     python -m ocean_gerstner render --blend demo_blend/ocean_demo.blend --frames 1-48
+    python -m ocean_gerstner bake --blend scene.blend --frames 1-100 --jobs 2   (bake_cli.py)
 
 Under a real Blender the same arguments follow `--`:
     blender -b --factory-startup --python addon/ocean_gerstner/cli.py -- render --preset ...
@@ -55,6 +56,7 @@ def _samples(text):
 
 
 def parser():
+    from . import bake_cli
     from .core import models  # numpy only: the argument errors stay fast
 
     p = argparse.ArgumentParser(
@@ -105,6 +107,19 @@ def parser():
         default=pathlib.Path("out/render"),
         help="output folder for frame_####.png (default out/render)",
     )
+    r.add_argument(
+        "--baked",
+        action="store_true",
+        help="--blend: play every ocean from its bake (refused if missing or stale)",
+    )
+    r.add_argument(
+        "--format",
+        type=str.upper,
+        choices=("PNG", "EXR", "MP4"),
+        default="PNG",
+        help="PNG frames (default), multilayer OpenEXR frames, or an MP4/H.264 preview",
+    )
+    bake_cli.add_parser(sub, _frames)
     return p
 
 
@@ -122,7 +137,7 @@ def _ensure_registered():
     import bpy
 
     if not hasattr(bpy.types.Object, "ocean_gerstner"):
-        from . import register
+        from .blender import register
 
         register()
         _registered_here = True
@@ -140,7 +155,9 @@ def _set_engine(scene, engine):
     raise RuntimeError(f"this Blender offers none of {', '.join(names)}")
 
 
-def configure(scene, engine=None, size=None, samples=None, frames=None, denoise=None):
+def configure(
+    scene, engine=None, size=None, samples=None, frames=None, denoise=None, file_format="PNG"
+):
     """Render settings for headless CPU runs; None keeps the scene's value."""
     if engine is not None:
         _set_engine(scene, engine)
@@ -157,8 +174,9 @@ def configure(scene, engine=None, size=None, samples=None, frames=None, denoise=
             scene.cycles.samples = samples
     elif samples is not None:
         scene.eevee.taa_render_samples = samples
-    scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_mode = "RGB"
+    from .blender import output
+
+    output.set_format(scene, file_format)
     scene.render.use_lock_interface = True
 
 
@@ -190,9 +208,14 @@ def open_blend(path):
 
 
 def render_frames(scene, out_dir, log=print):
-    """Render scene.frame_start..frame_end to out_dir/frame_####.png. Each frame is written
-    into a hidden temporary folder beside it and renamed into place once complete."""
+    """Render scene.frame_start..frame_end to out_dir/frame_####.<ext> (a video: one
+    frame_A-B.mp4). Each file is written into a hidden temporary folder beside it and renamed
+    into place once complete."""
     import bpy
+
+    from .blender import output
+
+    video = output.is_video(scene)
 
     out_dir = pathlib.Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -209,7 +232,8 @@ def render_frames(scene, out_dir, log=print):
         frame = sc.frame_current
         src = pathlib.Path(sc.render.frame_path(frame=frame))
         dst = out_dir / src.name
-        os.replace(src, dst)
+        if not video:  # a video is still being written: moved once complete, below
+            os.replace(src, dst)
         written.append(dst)
         times.append(time.perf_counter())
         log(f"frame {frame} ({len(written)}/{total}) {times[-1] - times[-2]:.2f} s -> {dst}")
@@ -217,16 +241,21 @@ def render_frames(scene, out_dir, log=print):
     bpy.app.handlers.render_write.append(on_write)
     try:
         bpy.ops.render.render(animation=True)
+        if video:
+            movie = pathlib.Path(scene.render.frame_path(frame=first))
+            os.replace(movie, out_dir / movie.name)
+            written[:] = [out_dir / movie.name]
     finally:
         bpy.app.handlers.render_write.remove(on_write)
         for leftover in tmp.iterdir():
             leftover.unlink()
         tmp.rmdir()
     elapsed = times[-1] - times[0]
+    frames = len(times) - 1
     log(
-        f"rendered {len(written)} frames ({scene.render.engine}, "
+        f"rendered {frames} frames ({scene.render.engine}, "
         f"{scene.render.resolution_x}x{scene.render.resolution_y}) in {elapsed:.1f} s, "
-        f"{elapsed / max(len(written), 1):.2f} s/frame, to {out_dir}"
+        f"{elapsed / max(frames, 1):.2f} s/frame, to {out_dir}"
     )
     return written
 
@@ -248,12 +277,19 @@ def cmd_presets():
 
 
 def cmd_render(args):
+    from . import bake_cli
+
     try:
+        if args.blend is not None and args.model is not None:
+            raise ValueError("--model applies to --preset scenes, not to --blend files")
+        if args.blend is None and args.baked:
+            raise ValueError("--baked applies to --blend files, whose oceans have bakes")
         if args.blend is not None:
-            if args.model is not None:
-                raise ValueError("--model applies to --preset scenes, not to --blend files")
             scene = open_blend(args.blend)
-            configure(scene, args.engine, args.size, args.samples, args.frames, args.denoise)
+            bake_cli.check_baked(scene, switch=args.baked)
+            configure(
+                scene, args.engine, args.size, args.samples, args.frames, args.denoise, args.format
+            )
         else:
             scene = build_preset_scene(args.preset or "moderate_sea", args.model)
             configure(
@@ -263,6 +299,7 @@ def cmd_render(args):
                 args.samples or 16,
                 args.frames or (1, 24),
                 bool(args.denoise),
+                args.format,
             )
         if scene.camera is None:
             raise ValueError("the scene has no camera to render from")
@@ -285,7 +322,7 @@ def exit_process(code):
     if _registered_here:
         _registered_here = False
         try:
-            from . import unregister
+            from .blender import unregister
 
             unregister()
         except Exception:
@@ -317,6 +354,45 @@ def run(argv=None):
     exit_process(code)
 
 
+def cmd_bake(args):
+    from . import bake_cli
+
+    try:
+        return bake_cli.run(args, open_blend, build_preset_scene)
+    except (ValueError, RuntimeError, OSError) as exc:
+        return _fail(str(exc))
+
+
+COMMAND = "ocean_gerstner"  # blender -b -c ocean_gerstner bake|render|presets ...
+_command_handle = None
+
+
+def blender_command(argv):
+    """`blender -b -c ocean_gerstner ARGS`: the same arguments as `python -m ocean_gerstner`."""
+    try:
+        return main(list(argv))
+    except SystemExit as exc:  # argparse's --help and usage errors
+        return exc.code if isinstance(exc.code, int) else 1
+
+
+def register_command():
+    """Register blender_command with Blender 4.2+'s CLI (`-c`); a no-op on older Blenders."""
+    import bpy
+
+    global _command_handle
+    if _command_handle is None and hasattr(bpy.utils, "register_cli_command"):
+        _command_handle = bpy.utils.register_cli_command(COMMAND, blender_command)
+
+
+def unregister_command():
+    import bpy
+
+    global _command_handle
+    if _command_handle is not None:
+        bpy.utils.unregister_cli_command(_command_handle)
+        _command_handle = None
+
+
 def main(argv=None):
     if argv is None:
         argv = sys.argv[1:]
@@ -325,6 +401,8 @@ def main(argv=None):
     args = parser().parse_args(argv)
     if args.command == "presets":
         return cmd_presets()
+    if args.command == "bake":
+        return cmd_bake(args)
     return cmd_render(args)
 
 
