@@ -184,6 +184,15 @@ def open_blend(path):
     return bpy.context.scene
 
 
+def describe_oceans(scene, log=print):
+    """One line per ocean: its model and what the engine evaluates for the render."""
+    from . import translate
+    from .blender import oceans
+
+    for obj in oceans.ocean_objects(scene):
+        log(f"{obj.name}: {translate.engine_summary(obj.ocean_gerstner, render=True)}")
+
+
 def render_frames(scene, out_dir, log=print):
     """Render scene.frame_start..frame_end to out_dir/frame_####.png. Each frame is written
     into a hidden temporary folder beside it and renamed into place once complete."""
@@ -261,6 +270,7 @@ def cmd_render(args):
             )
         if scene.camera is None:
             raise ValueError("the scene has no camera to render from")
+        describe_oceans(scene)
         render_frames(scene, args.out)
     except (ValueError, RuntimeError, OSError) as exc:
         return _fail(str(exc))

@@ -76,7 +76,16 @@ def engine_detail(s, render=False):
     viewport or the render. Raises the core's ValueError on bad values."""
     spacing = float(s.size) / (vertex_count(s, render) - 1)
     tolerance = float(s.tolerance) if s.use_tolerance else None
-    return model_of(s).choose_detail(ocean_params(s, render), spacing, int(s.wave_count), tolerance)
+    return model_of(s).choose_detail(
+        ocean_params(s, render), spacing, int(s.wave_count), tolerance, plane_size=float(s.size)
+    )
+
+
+def engine_summary(s, render=False):
+    """The model and what its engine evaluates (the panel's line), e.g. "SEED_REPORT, Froude
+    scale s = 64: lengths × 64, time × 8"; raises the core's ValueError on bad values."""
+    text = model_of(s).describe(engine_detail(s, render))
+    return f"{s.model}, {text}" if text else s.model
 
 
 def foam_settings(s):

@@ -21,25 +21,28 @@ FRAMES = (1, 100)
 # there is a floor) at frames 1 and 100.
 # Re-pinned: the formula changes of issue 11 (g = 9.80665, JONSWAP's energy law, the exact TMA
 # depth factor, Donelan–Banner's β, the report's printed waves) and the presets' new tiles.
+# Re-pinned again (issue 11, the report's scene): SEED_REPORT on a plane larger than the report's
+# 4 units is Froude-scaled to it (every sea preset's SEED_REPORT row), and the seed_report preset
+# is the report's 30 × 30 plane 4 units across (its three rows). No other row changed.
 PINNED = {
     ("calm_lake", "FFT"): "98f06e74f6acddcf",
     ("calm_lake", "GERSTNER"): "48a8aad9a7b876e3",
-    ("calm_lake", "SEED_REPORT"): "896d7ff8f73da8e6",
+    ("calm_lake", "SEED_REPORT"): "ecdd891428601fc8",
     ("moderate_sea", "FFT"): "9d732d98f54f65b7",
     ("moderate_sea", "GERSTNER"): "aaf7d4c8e0603252",
-    ("moderate_sea", "SEED_REPORT"): "039b730b63ac594f",
+    ("moderate_sea", "SEED_REPORT"): "2f358f77416da60b",
     ("north_atlantic_storm", "FFT"): "6ec53b06665edf11",
     ("north_atlantic_storm", "GERSTNER"): "aa1ccb879c6d998b",
-    ("north_atlantic_storm", "SEED_REPORT"): "c3bef04efbf2fae3",
-    ("seed_report", "FFT"): "6dc4c4640acaebbd",
-    ("seed_report", "GERSTNER"): "5926f343126cd728",
-    ("seed_report", "SEED_REPORT"): "724aca34fb8b019d",
+    ("north_atlantic_storm", "SEED_REPORT"): "f617c6ba1e19b4fa",
+    ("seed_report", "FFT"): "62599b17f4fb2f04",
+    ("seed_report", "GERSTNER"): "d20f61d241d22fa8",
+    ("seed_report", "SEED_REPORT"): "e5464906fb1a53b4",
     ("shallow_lagoon", "FFT"): "611327c84b842dd4",
     ("shallow_lagoon", "GERSTNER"): "94a05279c3f155db",
-    ("shallow_lagoon", "SEED_REPORT"): "8de1f05e76efdb31",
+    ("shallow_lagoon", "SEED_REPORT"): "8a529a01b0d70897",
     ("tropical_swell", "FFT"): "474b4b5de622c466",
     ("tropical_swell", "GERSTNER"): "91d0241003e48ee5",
-    ("tropical_swell", "SEED_REPORT"): "63aa70e05e49d011",
+    ("tropical_swell", "SEED_REPORT"): "d8b98d3a6e3ae3aa",
 }
 
 

@@ -55,3 +55,24 @@ def test_presets_lists_the_shipped_presets():
         "seed_report",
     ):
         assert name in names
+
+
+def test_render_says_which_froude_scale_the_report_model_uses(tmp_path):
+    proc = cli(
+        "render",
+        "--preset",
+        "moderate_sea",
+        "--model",
+        "SEED_REPORT",
+        "--frames",
+        "1",
+        "--size",
+        "16x9",
+        "--samples",
+        "1",
+        "--out",
+        str(tmp_path),
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    # moderate_sea's plane is 256 m: 64 times the report's 4 units, so time runs sqrt(64) slower.
+    assert "Ocean: SEED_REPORT, Froude scale s = 64: lengths × 64, time × 8\n" in proc.stdout

@@ -49,7 +49,10 @@ def _core_expectation(settings, rest, t, resolution=None):
         )
         f = w.evaluate(rest, t, fields=("displacement", "normal"))
     else:
-        f = WaveSet.seed_report().evaluate(rest, t, fields=("displacement", "normal"))
+        # The report's plane is 4 units across: a plane L > 4 holds as many of its waves when
+        # every length is L/4 times the printed one.
+        scale = max(1.0, settings.size / 4.0)
+        f = WaveSet.seed_report(scale).evaluate(rest, t, fields=("displacement", "normal"))
     pos = f["displacement"].copy()
     pos[:, :2] += rest
     return pos, f["normal"]
@@ -330,3 +333,78 @@ def test_each_ocean_has_its_water_and_all_share_one_node_group(scene):
     horizons = [o for o in bpy.data.objects if o.parent in oceans and o.name.endswith("Horizon")]
     assert len(horizons) == 3
     assert all(h.data.materials[0] == h.parent.data.materials[0] for h in horizons)
+
+
+def test_seed_report_preset_builds_the_reports_scene(scene, capfd):
+    """The report's scene: its 900-vertex (30 × 30) plane, the printed waves at scale 1, a
+    camera that shows the whole plane, a sun and a sky to reflect, and its shading."""
+    import bpy
+    from bpy_extras.object_utils import world_to_camera_view
+
+    from ocean_gerstner.blender import material, sun, updater
+
+    obj = _add(preset="seed_report")
+    assert (
+        "(SEED_REPORT, Froude scale s = 1: as printed, preset seed_report)"
+        in capfd.readouterr().out
+    )
+    s = obj.ocean_gerstner
+    assert len(obj.data.vertices) == 900
+    updater.on_render_init(scene)
+    try:
+        assert len(obj.data.vertices) == 900
+    finally:
+        updater.on_render_end(scene)
+    # The waves are 0.42-1.60 units long: on 4 units over 29 spacings the shortest spans 3.
+    assert s.size == pytest.approx(4.0) and 0.423 / (s.size / 29) > 2.0
+    fps = scene.render.fps / scene.render.fps_base
+    scene.frame_set(12)
+    want_pos, _ = _core_expectation(s, _rest(s.size, 30), 12 / fps)
+    np.testing.assert_allclose(positions(obj), want_pos, atol=1e-6)
+
+    # Every vertex is in the frame, and the plane fills most of its width.
+    bpy.context.view_layer.update()
+    world = obj.matrix_world
+    seen = np.array(
+        [world_to_camera_view(scene, scene.camera, world @ v.co) for v in obj.data.vertices]
+    )
+    assert np.all((seen[:, :2] > 0.0) & (seen[:, :2] < 1.0)) and np.all(seen[:, 2] > 0.0)
+    assert np.ptp(seen[:, 0]) > 0.7
+
+    # Its shading, lit by the sun lamp and the world's sky.
+    assert s.fresnel_mode == "REPORT"
+    group = obj.active_material.node_tree.nodes[material.GROUP_NAME]
+    assert group.inputs["Report"].default_value == 1.0
+    lamp = sun.scene_sun_lamp(scene)
+    assert group.inputs["Sun Strength"].default_value == pytest.approx(lamp.data.energy)
+    np.testing.assert_allclose(
+        group.inputs["Sun Direction"].default_value, sun.lamp_direction(lamp), atol=1e-6
+    )
+    sky = next(n for n in scene.world.node_tree.nodes if n.bl_idname == "ShaderNodeTexSky")
+    assert group.inputs["Sky Texture"].default_value == 1.0
+    for name in material.SKY_NODES:
+        copy = group.node_tree.nodes[name]
+        assert (copy.sky_type, copy.sun_elevation, copy.sun_rotation) == (
+            sky.sky_type,
+            sky.sun_elevation,
+            sky.sun_rotation,
+        )
+
+
+def test_the_report_model_on_a_sea_says_its_froude_scale(scene, capfd):
+    from ocean_gerstner import translate
+
+    obj = _add(
+        preset="moderate_sea",
+        model="SEED_REPORT",
+        size=200.0,
+        vertex_resolution=65,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+    )
+    # A 200 m plane holds as many of the report's waves as its 4-unit plane at s = 200/4.
+    line = "SEED_REPORT, Froude scale s = 50: lengths × 50, time × 7.07"
+    assert f"({line}, preset moderate_sea)" in capfd.readouterr().out
+    assert translate.engine_summary(obj.ocean_gerstner) == line
+    assert translate.engine_summary(obj.ocean_gerstner, render=True) == line

@@ -163,3 +163,73 @@ def test_bad_scale_is_refused(scale):
 def test_bad_fields_are_refused():
     with pytest.raises(ValueError, match="fields"):
         ReportWaves().evaluate(np.zeros((1, 2)), 0.0, fields=("curl",))
+
+
+def _wavelengths(scale):
+    """2π/|k_i| of the transcription's waves at Froude scale s: s·2π/(ω_i·|D_i|)."""
+    return np.array(
+        [scale * 2 * PI / (math.sqrt(c * PI * G) * math.hypot(*d)) for c, _, _, d in WAVES]
+    )
+
+
+@pytest.mark.parametrize("plane", [0.5, 4.0, 10.0, 200.0, 256.0, 1800.0])
+def test_the_froude_scale_fits_the_plane(plane):
+    """Planes up to the report's (4 units) keep the printed waves bit for bit; a larger plane
+    holds as many of each wave as the report's 4-unit plane does."""
+    from ocean_gerstner.core import models, report_waves
+
+    s = report_waves.froude_scale(plane)
+    detail = models.ReportModel.choose_detail(None, plane / 29, 0, plane_size=plane)
+    assert detail.scale == s
+    if plane <= 4.0:
+        assert s == 1.0
+        assert models.ReportModel.describe(detail) == "Froude scale s = 1: as printed"
+    else:
+        np.testing.assert_allclose(plane / _wavelengths(s), 4.0 / _wavelengths(1.0), rtol=1e-12)
+    waves = models.ReportModel(detail, 0.6).waves
+    np.testing.assert_allclose(
+        2 * np.pi / np.hypot(*waves.wavevector.T), _wavelengths(s), rtol=1e-12
+    )
+    # The engine is the printed sea s times larger and sqrt(s) times slower.
+    pts = np.random.default_rng(5).uniform(-2, 2, (50, 2))
+    for t in (0.0, 3.3):
+        got = waves.evaluate(pts * s, t * math.sqrt(s), fields=("displacement",))["displacement"]
+        want = np.array([_transcription(x, y, t)[0] for x, y in pts])
+        np.testing.assert_allclose(got, s * want, rtol=0, atol=1e-12 * s)
+
+
+def test_the_scale_and_aliasing_are_said():
+    from ocean_gerstner.core import models
+
+    detail = models.ReportModel.choose_detail(None, 200.0 / 64, 0, plane_size=200.0)
+    assert models.ReportModel.describe(detail) == ("Froude scale s = 50: lengths × 50, time × 7.07")
+    assert models.ReportModel.key(detail, 0.6) != models.ReportModel.key(
+        models.ReportModel.choose_detail(None, 0.1, 0), 0.6
+    )
+    # 0.27-unit spacing: waves 2 and 3 (0.532 and 0.423 long) are shorter than two spacings.
+    assert sorted(_wavelengths(1.0))[1] < 0.54 < sorted(_wavelengths(1.0))[2]
+    coarse = models.ReportModel.choose_detail(None, 0.27, 0, plane_size=4.0)
+    assert models.ReportModel.describe(coarse) == (
+        "Froude scale s = 1: as printed; 2 of 4 waves alias (shorter than 2 vertex spacings)"
+    )
+    # The seed_report preset's 30 × 30 plane 4 units across: the shortest spans 3 spacings.
+    assert _wavelengths(1.0).min() / (4.0 / 29) > 3.0
+
+
+@pytest.mark.parametrize("plane", [0.0, -4.0, math.inf, math.nan, "200"])
+def test_a_bad_plane_size_is_refused_by_name(plane):
+    from ocean_gerstner.core import models, report_waves
+
+    with pytest.raises(ValueError, match=r"plane_size = .* (must be a number in|is outside)"):
+        report_waves.froude_scale(plane)
+    with pytest.raises(ValueError, match="plane_size"):
+        models.ReportModel.choose_detail(None, 0.1, 0, plane_size=plane)
+
+
+def test_spectrum_models_ignore_the_plane_size():
+    from ocean_gerstner.core import OceanParams, models
+
+    p = OceanParams(resolution=64)
+    for name in ("FFT", "GERSTNER"):
+        model = models.get(name)
+        assert model.choose_detail(p, 2.0, 32, plane_size=4000.0) == model.choose_detail(p, 2.0, 32)

@@ -20,7 +20,8 @@ F32 = float(np.finfo(np.float32).eps)
 T_LARGE = 1.0e5 + 0.37  # s: float32 ω·t would be off by ~10⁻² rad here
 EXPECTED_SOCKETS = {
     "water_bsdf": (
-        {"WaterColor", "Roughness", "IOR", "Normal", "Foam", "FoamColor", "ShadowPass"},
+        {"WaterColor", "Roughness", "IOR", "Normal", "Foam", "FoamColor", "ShadowPass"}
+        | {"Report", "SunDirection", "SunColor", "SunStrength", "SkyReflected", "SkyRefracted"},
         {"BSDF", "Fresnel"},
     ),
     "caustic_foam": (
@@ -233,7 +234,7 @@ def test_material_switches_to_osl_and_back_without_duplicates(scene):
     assert sum(n.bl_idname == "ShaderNodeScript" for n in nodes) == 3
 
 
-def _osl_ocean(size=(64, 36)):
+def _osl_ocean(size=(64, 36), fresnel_mode="BLENDER"):
     import bpy
 
     from ocean_gerstner import cli
@@ -241,12 +242,13 @@ def _osl_ocean(size=(64, 36)):
 
     # One resolution for viewport and render: the saved mesh is then the rendered one.
     assert bpy.ops.ocean_gerstner.add(
-        preset="seed_report", vertex_resolution=40, render_vertex_resolution=40
+        preset="seed_report", vertex_resolution=40, render_vertex_resolution=40, foam_enabled=True
     ) == {"FINISHED"}
     scene = bpy.context.scene
     cli.configure(scene, engine="CYCLES", size=size, samples=4, denoise=False)
     scene.cycles.shading_system = True
     obj = bpy.data.objects["Ocean"]
+    obj.ocean_gerstner.fresnel_mode = fresnel_mode  # the BSDF's closures, or the report's
     obj.ocean_gerstner.use_osl = True
     assert osl.apply(obj.active_material, obj.ocean_gerstner, scene) is True
     osl.set_time(obj.active_material, 12.5)
@@ -262,10 +264,11 @@ def _png(scene, path):
     return read_png(path)
 
 
-def test_osl_water_frame_renders(scene, tmp_path):
+@pytest.mark.parametrize("fresnel_mode", ["BLENDER", "REPORT"])
+def test_osl_water_frame_renders(scene, tmp_path, fresnel_mode):
     from ocean_gerstner.blender import osl
 
-    scene, mat = _osl_ocean()
+    scene, mat = _osl_ocean(fresnel_mode=fresnel_mode)
     scene.frame_set(3)
     img = _png(scene, tmp_path / "water.png")
     assert img.shape == (36, 64, 3) and np.all(np.isfinite(img))

@@ -80,6 +80,22 @@ class NodeBuilder:
                 self.link(v, sock)
         return n.outputs[0]
 
+    def vmath(self, op, a, b=None, x=0, y=0, scale=None):
+        """A Vector Math node computing op(a, b) (`scale`: REFRACT's ratio, SCALE's factor);
+        a, b and scale are values or output sockets. Returns the "Value" output of the
+        operations that give a number, else "Vector"."""
+        n = self.node("ShaderNodeVectorMath", x, y, operation=op)
+        for identifier, v in (("Vector", a), ("Vector_001", b), ("Scale", scale)):
+            if v is None:
+                continue
+            sock = socket(n.inputs, identifier)
+            if isinstance(v, int | float | tuple):
+                sock.default_value = v
+            else:
+                self.link(v, sock)
+        scalar = op in {"DOT_PRODUCT", "LENGTH", "DISTANCE"}
+        return socket(n.outputs, "Value" if scalar else "Vector")
+
 
 def link_once(tree, out_socket, in_socket):
     """Link out_socket -> in_socket unless that link exists."""

@@ -3,6 +3,7 @@
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
+from .. import translate
 from . import floor, material, presets_io, scene_setup, shading, updater
 from .oceans import active_ocean
 from .properties import OceanSettings
@@ -118,7 +119,8 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
             scene.camera = camera_before
             self.report({"ERROR"}, f"could not add the ocean: {exc}")
             return {"CANCELLED"}
-        self.report({"INFO"}, f"added {obj.name} ({values['model']}, preset {self.preset})")
+        summary = translate.engine_summary(obj.ocean_gerstner)
+        self.report({"INFO"}, f"added {obj.name} ({summary}, preset {self.preset})")
         return {"FINISHED"}
 
     def _build(self, context, scene, collection, values, created):
@@ -139,9 +141,7 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
         data.materials.append(mat)
         collection.objects.link(obj)
         if self.add_camera:
-            cam = scene_setup.add_camera(
-                scene, collection, values["size"], height=max(2.0, 0.03 * values["size"])
-            )
+            cam = scene_setup.add_camera(scene, collection, values["size"])
             created += [cam.data, cam]
         if self.add_sun:
             sun = scene_setup.add_sun(collection)

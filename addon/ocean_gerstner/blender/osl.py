@@ -20,7 +20,7 @@ import bpy
 import numpy as np
 
 from ..core import WaveSet, phase
-from .material import GROUP_NAME
+from .material import GROUP_NAME, apply_lighting
 from .nodes import NodeBuilder, group_input, group_output, inp, link_once, linked_source, out
 
 SHADERS = ("gerstner_displacement", "water_bsdf", "caustic_foam")
@@ -177,7 +177,9 @@ def apply(material, settings=None, scene=None):
     """Use the OSL water BSDF (and foam pattern) for Cycles when `settings.use_osl` is on and
     `scene` renders with Cycles + OSL; otherwise restore the node-group surface. Returns True
     when the OSL surface is in use. Idempotent: nodes and texts are created once, compiled
-    only when their source changes. The EEVEE output and the Cycles volume are not touched."""
+    only when their source changes. The EEVEE output and the Cycles volume are not touched.
+    Runs when a render starts (updater.on_render_init), so it first refreshes the sun and sky
+    that the report's shading reads (material.apply_lighting)."""
     scene = scene if scene is not None else bpy.context.scene  # None while files load
     tree = material.node_tree
     group_node = tree.nodes.get(GROUP_NAME)
@@ -187,6 +189,8 @@ def apply(material, settings=None, scene=None):
             f"{material.name!r} is not an {GROUP_NAME!r} material "
             "(material.ensure_water_material builds one)"
         )
+    if scene is not None:
+        apply_lighting(material, scene)
     use = bool(getattr(settings, "use_osl", False)) and scene is not None and available(scene)
     if not use:
         link_once(tree, group_output(group_node, "Surface"), inp(output, "Surface"))
@@ -215,6 +219,16 @@ def apply(material, settings=None, scene=None):
     inp(bsdf, "FoamColor").default_value = gi("Foam Color").default_value
     # The group's Cycles volume gives the body colour: leave the refraction untinted.
     inp(bsdf, "WaterColor").default_value = (1.0, 1.0, 1.0, 1.0)
+    # The report's shading: the sun as the group has it, the sky from its Sky Texture nodes.
+    inp(bsdf, "Report").default_value = int(gi("Report").default_value > 0.5)
+    for group_name, name in (
+        ("Sun Direction", "SunDirection"),
+        ("Sun Color", "SunColor"),
+        ("Sun Strength", "SunStrength"),
+    ):
+        inp(bsdf, name).default_value = gi(group_name).default_value
+    link_once(tree, group_output(group_node, "Sky Reflected"), inp(bsdf, "SkyReflected"))
+    link_once(tree, group_output(group_node, "Sky Refracted"), inp(bsdf, "SkyRefracted"))
     link_once(tree, out(bsdf, "BSDF"), inp(output, "Surface"))
     return True
 

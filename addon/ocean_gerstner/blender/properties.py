@@ -52,6 +52,13 @@ FFT_RESOLUTIONS = tuple((str(n), f"{n}²", f"FFT tile of {n} × {n} samples") fo
 FRESNEL_MODES = (
     ("BLENDER", "Blender", "Blender's Fresnel node"),
     ("SCHLICK", "Schlick", "Schlick's approximation F0 + (1 − F0)(1 − cos θ)⁵ from math nodes"),
+    (
+        "REPORT",
+        "Report",
+        "The report's whole shading (Listings 2-3), emitted: Schlick's F (F0 = 0.020373), the "
+        "sun's Cook–Torrance GGX highlight, and the sky in the refracted and reflected view "
+        "directions mixed by F",
+    ),
 )
 
 

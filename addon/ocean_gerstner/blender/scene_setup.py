@@ -12,14 +12,34 @@ HORIZON_TAG = "ocean_gerstner_horizon"
 HORIZON_SCALE = 60.0  # the far sea reaches this many plane sizes: past any camera's horizon
 
 
-def add_camera(scene, collection, size, height):
-    """A camera at `height` metres on the -Y side looking across the sea, slightly down."""
+SEA_EYE_HEIGHT = 2.0  # m: the lowest camera over a sea, an eye on a small boat
+FRAME_ELEVATION = math.radians(35.0)  # a small plane is seen from this far above its level
+
+
+def add_camera(scene, collection, size):
+    """A camera for a plane of side `size`. On a sea: at an eye height of max(2 m, 3 % of the
+    plane) on the -Y side, looking across it slightly down. On a plane too small to stand in
+    (that eye higher than a tenth of its side: under 20 m, like the report's 4-unit plane):
+    outside it on the -Y side, FRAME_ELEVATION above its level, looking at its centre from
+    just far enough for the whole plane to be in the scene's frame."""
     cam_data = bpy.data.cameras.new("Ocean Camera")
     cam_data.lens = 35.0
     cam_data.clip_end = max(1000.0, HORIZON_SCALE * size)  # sees the far sea's rim
     cam = bpy.data.objects.new("Ocean Camera", cam_data)
-    cam.location = (0.0, -0.4 * size, height)
-    cam.rotation_euler = Euler((math.radians(78.0), 0.0, 0.0))
+    height = max(SEA_EYE_HEIGHT, 0.03 * size)
+    if height <= 0.1 * size:
+        cam.location = (0.0, -0.4 * size, height)
+        cam.rotation_euler = Euler((math.radians(78.0), 0.0, 0.0))
+    else:
+        # The near corners (±size/2, -size/2) bound the view: at distance d the near edge is
+        # d - (size/2)·cos e deep, size/2 to the side and (size/2)·sin e below the centre.
+        # The sensor's width spans the frame's (landscape frames, sensor fit AUTO).
+        tan_x = 0.5 * cam_data.sensor_width / cam_data.lens
+        tan_y = tan_x * scene.render.resolution_y / scene.render.resolution_x
+        e = FRAME_ELEVATION
+        distance = 1.05 * 0.5 * size * (math.cos(e) + max(math.sin(e) / tan_y, 1.0 / tan_x))
+        cam.location = (0.0, -distance * math.cos(e), distance * math.sin(e))
+        cam.rotation_euler = Euler((math.radians(90.0) - e, 0.0, 0.0))
     collection.objects.link(cam)
     scene.camera = cam
     return cam

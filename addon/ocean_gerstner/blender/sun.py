@@ -25,9 +25,15 @@ def lamp_direction(sun_object):
     return np.array(z.normalized(), dtype=np.float64)
 
 
-def scene_sun(scene):
-    """Unit vector towards the scene's first rendered sun lamp (the zenith if there is none)."""
+def scene_sun_lamp(scene):
+    """The scene's first rendered sun lamp object, or None."""
     for obj in scene.objects:
         if obj.type == "LIGHT" and obj.data.type == "SUN" and not obj.hide_render:
-            return lamp_direction(obj)
-    return np.array(ZENITH)
+            return obj
+    return None
+
+
+def scene_sun(scene):
+    """Unit vector towards the scene's first rendered sun lamp (the zenith if there is none)."""
+    lamp = scene_sun_lamp(scene)
+    return lamp_direction(lamp) if lamp is not None else np.array(ZENITH)

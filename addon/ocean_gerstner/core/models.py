@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-from . import foam, lod
+from . import foam, lod, report_waves
 from .fft_ocean import FFTOcean
 from .gerstner import WaveSet, point_table_bytes
 from .params import OceanParams
@@ -36,6 +36,7 @@ class Detail:
     min_wavelength: float  # m: shorter waves are not drawn (they would alias on the mesh)
     vertex_spacing: float  # m
     limited_by_mesh: bool  # the resolution was lowered to what the mesh can show
+    scale: float = 1.0  # Froude scale of fixed-constant waves (the report's): lengths × s
 
 
 class WaveModel:
@@ -51,9 +52,10 @@ class WaveModel:
         self.detail = detail
 
     @classmethod
-    def choose_detail(cls, params, vertex_spacing, wave_count, tolerance=None):
+    def choose_detail(cls, params, vertex_spacing, wave_count, tolerance=None, plane_size=None):
         """The Detail for a mesh with this vertex spacing (m); `tolerance` (a fraction of Hs,
-        or None for the user's values) lets the error budget of core.lod choose instead."""
+        or None for the user's values) lets the error budget of core.lod choose instead.
+        `plane_size` (m, the plane's side) is read by models whose scale follows the plane."""
         return _choose_detail(cls, params, float(vertex_spacing), int(wave_count), tolerance)
 
     @classmethod
@@ -216,15 +218,32 @@ class ReportModel(_WaveSetModel):
     description = "The report's four-wave Gerstner set with its printed formulas (eq. 2.2.2-2.2.5)"
 
     @classmethod
-    def _detail(cls, params, spacing, wave_count, tolerance):
-        return Detail(None, 0, 0.0, spacing, False)  # fixed constants: nothing to choose
+    def choose_detail(cls, params, vertex_spacing, wave_count, tolerance=None, plane_size=None):
+        # Fixed constants: only the Froude scale is chosen, from the plane (none given: s = 1).
+        scale = 1.0 if plane_size is None else report_waves.froude_scale(plane_size)
+        return Detail(None, 0, 0.0, float(vertex_spacing), False, scale=scale)
 
     @classmethod
     def key(cls, detail, steepness):
-        return (cls.name,)
+        return (cls.name, detail.scale)
+
+    @classmethod
+    def describe(cls, detail):
+        s = detail.scale
+        text = (
+            "Froude scale s = 1: as printed"
+            if s == 1.0
+            else f"Froude scale s = {s:.3g}: lengths × {s:.3g}, time × {s**0.5:.3g}"
+        )
+        waves = WaveSet.seed_report(s)
+        wavelength = 2.0 * np.pi / np.hypot(*waves.wavevector.T)
+        aliased = int(np.sum(wavelength < 2.0 * detail.vertex_spacing))
+        if aliased:
+            text += f"; {aliased} of {len(waves)} waves alias (shorter than 2 vertex spacings)"
+        return text
 
     def _waves(self, detail, steepness):
-        return WaveSet.seed_report()
+        return WaveSet.seed_report(detail.scale)
 
 
 class _DirectSums:

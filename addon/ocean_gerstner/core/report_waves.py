@@ -34,12 +34,24 @@ REPORT_C = (2.0, 4.0, 10.0, 1.0)
 REPORT_PHASE = (0.4, 0.3, 0.3, 0.1)
 REPORT_AMPLITUDE = (0.010, 0.008, 0.017, 0.003)
 REPORT_DIRECTION = ((0.0, 0.5), (0.8, 0.7), (0.6, 0.6), (0.7, -0.3))
+# Side of the report's plane in its own units. The report gives 900 vertices (30 × 30) but no
+# size; 4 units is ours: its shortest wave (0.42) spans 3 of the 30-vertex grid's spacings and
+# its longest (1.60) fits 2.5 times.
+REPORT_PLANE_SIZE = 4.0
 
 # Unit fields, as WaveSet gives them ("tangent" = ∂r/∂x, "binormal" = ∂r/∂y: WaveSet's names; the
 # report calls ∂r/∂x the binormal B), and the report's vectors as printed, unnormalised.
 FIELDS = ("displacement", "normal", "tangent", "binormal", "jacobian")
 PRINTED_FIELDS = ("normal_printed", "binormal_printed", "tangent_printed")
 _CHUNK = 65536  # points per block: bounds the (points × 4) temporaries to a few MB
+
+
+def froude_scale(plane_size):
+    """The Froude scale s for a plane of this side: one on which the plane holds as many of the
+    report's wavelengths as the report's plane (REPORT_PLANE_SIZE) does, plane_size /
+    REPORT_PLANE_SIZE; 1 (the waves exactly as printed) for planes no larger than that."""
+    plane_size = ranges.check_positive("plane_size", plane_size)
+    return max(1.0, plane_size / REPORT_PLANE_SIZE)
 
 
 class ReportWaves:
