@@ -48,6 +48,19 @@ def median_ms(fn, repeats, warmup=1):
     return 1e3 * float(np.median(samples))
 
 
+def frame_set_ms(scene, frames):
+    """Median wall time of scene.frame_set over `frames` consecutive frames, in ms, after three
+    untimed ones (the engine and the mesh's prepared points are built on the first)."""
+    for frame in range(1, 4):
+        scene.frame_set(frame)
+    samples = []
+    for frame in range(4, 4 + frames):
+        start = time.perf_counter()
+        scene.frame_set(frame)
+        samples.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(samples))
+
+
 def interleaved_ms(fns, repeats, warmup=1):
     """Median ms of each fn in `fns` (dict name -> fn(i)), calls interleaved round-robin so that
     load from other processes on the machine falls on all of them alike."""

@@ -1,11 +1,8 @@
 """Per-frame update time of each wave model at 256² cells (257² vertices), through the updater
 (`scene.frame_set`), foam off and on: the cost an artist scrubbing the timeline sees."""
 
-import time
-
-import numpy as np
-
 from .blender_side import TILE
+from .common import frame_set_ms
 
 N = 256
 
@@ -37,15 +34,7 @@ def run(log=print, quick=False):
                 add_sky=False,
                 add_horizon=False,
             )
-            scene = bpy.context.scene
-            for frame in range(1, 4):
-                scene.frame_set(frame)
-            samples = []
-            for frame in range(4, 4 + frames):
-                start = time.perf_counter()
-                scene.frame_set(frame)
-                samples.append(time.perf_counter() - start)
-            ms = 1e3 * float(np.median(samples))
+            ms = frame_set_ms(bpy.context.scene, frames)
             rows.append({"model": model, "foam": foam, "ms": ms})
             log(f"  {model} foam={foam}: {ms:.2f} ms")
     return rows

@@ -8,7 +8,7 @@ import pathlib
 import sys
 import time
 
-from . import accuracy, baseline, blender_side, core_speedup
+from . import accuracy, baseline, blender_side, core_speedup, report_headline
 from . import models as bench_models
 from .common import git_revision, machine, versions
 
@@ -290,18 +290,19 @@ def write_results(ctx, path):
         "## 4. Per-frame update at 256² for each model",
         "",
         "`scene.frame_set` through the updater, 257² vertices on one 200 m tile (moderate_sea;",
-        "Gerstner: 64 waves drawn from its spectrum; seed_report: the report's four waves).",
+        "Gerstner: 64 waves drawn from its spectrum; SEED_REPORT: the report's four waves, at",
+        "the Froude scale s = 50 that fits them to the 200 m plane).",
         "",
         "| model | foam | ms / frame |",
         "| --- | --- | --- |",
     ]
     for r in ctx["models"]:
         lines.append(f"| {r['model']} | {'on' if r['foam'] else 'off'} | {r['ms']:.2f} |")
-    lines.append("")
+    lines += ["", *headline_section(ctx["headline"]), ""]
     if ctx.get("baseline"):
         rev = ctx["baseline_revision"]
         lines += [
-            f"## 5. Per-frame update against {rev} (same run)",
+            f"## 6. Per-frame update against {rev} (same run)",
             "",
             f"`bench/baseline.py`: the add-on of {rev} (`git archive`) and this tree, each in",
             "fresh processes alternating over rounds, the same operator call (FFT, moderate_sea,",
@@ -311,6 +312,26 @@ def write_results(ctx, path):
             "",
         ]
     path.write_text("\n".join(lines) + "\n")
+
+
+def headline_section(r):
+    """Section 5: the report's headline figure beside ours (markdown lines)."""
+    return [
+        "## 5. The report's headline figure beside ours",
+        "",
+        "`bench/report_headline.py`: the seed_report preset (the report's 900 vertices, 30 × 30,",
+        "and its four waves at Froude scale 1, with its shading). **The hardware differs, and so",
+        "does the work**: the report's 58.9 ms is its whole real-time application on a 2013",
+        "laptop's integrated GPU (OpenGL rasterising, vertex shader waves, cube-map sky); ours is",
+        "this machine's CPU only, with no GPU: the update is the numpy engine and the mesh write",
+        "of one `frame_set` (no drawing), and the frames are offline renders, EEVEE on Mesa's",
+        "software GL and Cycles path tracing, at the preset gallery's samples (Cycles 32, EEVEE",
+        "16, denoised) and at one sample a pixel, as a rasteriser draws (the report's shading",
+        "is emitted: one sample is converged but for anti-aliasing). Medians of three frames;",
+        "the first frame of each setting (shader and kernel compilation) is listed apart.",
+        "",
+        report_headline.table(r),
+    ]
 
 
 def main(argv=None):
@@ -330,6 +351,8 @@ def main(argv=None):
     acc = accuracy.run(quick=args.quick)
     print("per-frame update of each model at 256²")
     models = bench_models.run(quick=args.quick)
+    print("the report's headline scene")
+    headline = report_headline.run(quick=args.quick)
     if args.baseline:
         print(f"per-frame update against {args.baseline}")
     base = baseline.run(args.baseline, quick=args.quick) if args.baseline else None
@@ -344,6 +367,7 @@ def main(argv=None):
         "blender": blender,
         "accuracy": acc,
         "models": models,
+        "headline": headline,
         "baseline": base,
         "baseline_revision": args.baseline,
         "elapsed": time.time() - start,
