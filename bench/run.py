@@ -8,7 +8,7 @@ import pathlib
 import sys
 import time
 
-from . import accuracy, baseline, blender_side, core_speedup
+from . import accuracy, baseline, blender_side, core_speedup, report_headline
 from . import bake as bench_bake
 from . import models as bench_models
 from .common import git_revision, machine, versions
@@ -291,7 +291,8 @@ def write_results(ctx, path):
         "## 4. Per-frame update at 256² for each model",
         "",
         "`scene.frame_set` through the updater, 257² vertices on one 200 m tile (moderate_sea;",
-        "Gerstner: 64 waves drawn from its spectrum; seed_report: the report's four waves).",
+        "Gerstner: 64 waves drawn from its spectrum; SEED_REPORT: the report's four waves, at",
+        "the Froude scale s = 50 that fits them to the 200 m plane).",
         "",
         "| model | foam | ms / frame |",
         "| --- | --- | --- |",
@@ -300,10 +301,11 @@ def write_results(ctx, path):
         lines.append(f"| {r['model']} | {'on' if r['foam'] else 'off'} | {r['ms']:.2f} |")
     lines += ["", "## 5. Bake against Blender's Ocean bake, and baked playback", ""]
     lines += [bench_bake.table(ctx["bake"]), ""]
+    lines += ["", *headline_section(ctx["headline"]), ""]
     if ctx.get("baseline"):
         rev = ctx["baseline_revision"]
         lines += [
-            f"## 6. Per-frame update against {rev} (same run)",
+            f"## 7. Per-frame update against {rev} (same run)",
             "",
             f"`bench/baseline.py`: the add-on of {rev} (`git archive`) and this tree, each in",
             "fresh processes alternating over rounds, the same operator call (FFT, moderate_sea,",
@@ -313,6 +315,26 @@ def write_results(ctx, path):
             "",
         ]
     path.write_text("\n".join(lines) + "\n")
+
+
+def headline_section(r):
+    """Section 6: the report's headline figure beside ours (markdown lines)."""
+    return [
+        "## 6. The report's headline figure beside ours",
+        "",
+        "`bench/report_headline.py`: the seed_report preset (the report's 900 vertices, 30 × 30,",
+        "and its four waves at Froude scale 1, with its shading). **The hardware differs, and so",
+        "does the work**: the report's 58.9 ms is its whole real-time application on a 2013",
+        "laptop's integrated GPU (OpenGL rasterising, vertex shader waves, cube-map sky); ours is",
+        "this machine's CPU only, with no GPU: the update is the numpy engine and the mesh write",
+        "of one `frame_set` (no drawing), and the frames are offline renders, EEVEE on Mesa's",
+        "software GL and Cycles path tracing, at the preset gallery's samples (Cycles 32, EEVEE",
+        "16, denoised) and at one sample a pixel, as a rasteriser draws (the report's shading",
+        "is emitted: one sample is converged but for anti-aliasing). Medians of three frames;",
+        "the first frame of each setting (shader and kernel compilation) is listed apart.",
+        "",
+        report_headline.table(r),
+    ]
 
 
 def main(argv=None):
@@ -334,6 +356,8 @@ def main(argv=None):
     models = bench_models.run(quick=args.quick)
     print("bake against Blender's Ocean bake; baked playback")
     baked = bench_bake.run(log=lambda text: None, quick=args.quick)
+    print("the report's headline scene")
+    headline = report_headline.run(quick=args.quick)
     if args.baseline:
         print(f"per-frame update against {args.baseline}")
     base = baseline.run(args.baseline, quick=args.quick) if args.baseline else None
@@ -349,6 +373,7 @@ def main(argv=None):
         "accuracy": acc,
         "models": models,
         "bake": baked,
+        "headline": headline,
         "baseline": base,
         "baseline_revision": args.baseline,
         "elapsed": time.time() - start,
