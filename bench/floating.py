@@ -1,8 +1,10 @@
-"""Cost and accuracy of the "things on the water" core (issue 12): `python -m bench.floating`.
+"""Cost and accuracy of the "things on the water" (issue 12): `python -m bench.floating`.
 
 Prints, on this machine: the exact FFT query against the tile's bilinear sample, the Newton
-solver's evaluations, a floating pose's cost, and a Kelvin wake's build and frame cost for a
-500-sample path on 256² points. Times are the best of a few runs (the machine may be shared)."""
+solver's evaluations, a floating pose's cost, a Kelvin wake's build and frame cost for a
+500-sample path on 256² points, and (with the bpy wheel) the same through Blender: `frame_set`
+of a 256² FFT ocean side by side with the same scene plus a boat floating on it and leaving a
+wake over a 500-frame path. Times are the best of a few runs (the machine may be shared)."""
 
 import time
 
@@ -105,7 +107,76 @@ def wakes():
         )
 
 
+def _boat_scene(history, radius):
+    """A 256² FFT ocean (256² vertices over 200 m) and a boat crossing it at 5 m/s with a
+    500-frame path (its history before the first frame included), floating and leaving a wake."""
+    import bpy
+
+    import ocean_gerstner
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    if not hasattr(bpy.types.Object, "ocean_float"):
+        ocean_gerstner.register()
+    bpy.ops.ocean_gerstner.add(
+        size=200.0, tile_size=200.0, vertex_resolution=256, resolution="256",
+        add_camera=False, add_sun=False, add_sky=False, add_horizon=False,
+    )  # fmt: skip
+    ocean = bpy.context.object
+    scene = bpy.context.scene
+    fps = 24
+    scene.render.fps = fps
+    scene.frame_start = 1
+    scene.frame_end = 500 - round(history * fps)  # the path: history + the range
+    bpy.ops.mesh.primitive_cube_add(size=1.0)
+    boat = bpy.context.object
+    boat.scale = (8.0, 2 * radius, 1.0)
+    for frame in (1, 2):
+        boat.location = (-60.0 + 5.0 * (frame - 1) / fps, 10.0, 0.0)
+        boat.keyframe_insert("location", frame=frame)
+    from ocean_gerstner.blender import animation
+
+    for fc in animation._fcurves(boat):
+        fc.extrapolation = "LINEAR"
+    for o in scene.objects:
+        o.select_set(o in (boat, ocean))
+    bpy.context.view_layer.objects.active = ocean
+    bpy.ops.ocean_gerstner.float(wake=True)
+    boat.ocean_float.wake_history = history
+    boat.ocean_float.wake_radius = radius
+    return scene, ocean, boat
+
+
+def blender_side():
+    """frame_set of the 256² ocean alone, with a floating boat, and with its wake too."""
+    try:
+        import bpy  # noqa: F401  (the bench's Blender part needs the wheel)
+    except ImportError:
+        print("no bpy: Blender side skipped")
+        return
+    for history, radius in ((15.0, 1.2), (8.0, 1.2), (8.0, 2.0)):
+        scene, ocean, boat = _boat_scene(history, radius)
+        frames = iter(range(5, 10_000))
+        cost = {}
+        for name, floats, wakes_on in (
+            ("ocean alone", False, False),
+            ("+ floating boat", True, False),
+            ("+ its wake", True, True),
+        ):
+            boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
+            scene.frame_set(next(frames))  # builds the wake once
+            cost[name] = _best_ms(lambda i, s=scene, f=frames: s.frame_set(next(f)))
+        base = cost["ocean alone"]
+        print(
+            f"Blender frame_set, 256² FFT ocean, boat at 5 m/s, wake radius {radius:g} m, "
+            f"history {history:g} s (500-frame path): "
+            + ", ".join(f"{k} {v:.1f} ms" for k, v in cost.items())
+            + f"; the wake adds {cost['+ its wake'] - cost['+ floating boat']:.1f} ms = "
+            f"{(cost['+ its wake'] - cost['+ floating boat']) / base:.0%} of the frame"
+        )
+
+
 if __name__ == "__main__":
     queries()
     floating()
     wakes()
+    blender_side()

@@ -2,7 +2,13 @@
 
 Importing this package must not import bpy: the numerical engine in ``core`` is usable (and
 tested) in any Python with numpy. Blender calls register()/unregister(), which load the bpy glue.
+
+`sample` (api.py) answers the sea's height, normal and velocity at world points.
 """
+
+from .api import sample
+
+__all__ = ["register", "sample", "unregister"]
 
 
 def register():

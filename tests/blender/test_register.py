@@ -45,7 +45,7 @@ def test_ten_register_cycles_leave_nothing_behind():
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.split("RESULT", 1)[1])
     before, during, after = result["before"], result["registered"], result["after"]
-    assert during["property"] and during["menu"] and len(during["classes"]) == 10
+    assert during["property"] and during["menu"] and len(during["classes"]) == 14
     assert sum(during["handlers"].values()) > sum(before["handlers"].values())
     assert after == before
     assert not after["property"] and not after["menu"] and after["classes"] == []

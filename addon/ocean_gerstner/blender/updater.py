@@ -13,6 +13,13 @@ from . import floor, material, osl, runtime, sun, textures
 from . import mesh as ocean_mesh
 from .oceans import ocean_objects
 
+# Extensions that add to an ocean's surface before it is written (wakes.py). Each is
+# hook(obj, scene, t) -> None (nothing to add) or (key, add): `key` (hashable) is what the
+# addition depends on besides t (a new key rewrites the frame); add(rest, positions, normals,
+# foam) edits the float32 positions and normals (M, 3) in place and returns the foam (M,) to
+# write (never editing the one it is given). Hooks never raise.
+SURFACE_HOOKS = []
+
 
 def rendering():
     """True between render_init and render_complete/cancel: use the render resolutions."""
@@ -63,7 +70,9 @@ def _update(obj, scene, force):
     sun_dir = sun.scene_sun(scene) if caustics else None
     caustic_cfg = (s.floor_depth, tuple(sun_dir)) if caustics else None
     foam_image = s.foam_image and foam_cfg is not None and model.tiled
-    written = (engine_key, t, size, n, foam_cfg, caustic_cfg, foam_image)
+    additions = [a for a in (hook(obj, scene, t) for hook in SURFACE_HOOKS) if a is not None]
+    added = tuple(key for key, _ in additions)
+    written = (engine_key, t, size, n, foam_cfg, caustic_cfg, foam_image, added)
     grid_changed = ocean_mesh.ensure_grid(data, size, n)
     if not (force or grid_changed) and state.written == written:
         return False
@@ -77,6 +86,8 @@ def _update(obj, scene, force):
     # The displacement is a fresh float32 array: turn it into positions in place.
     positions = np.add(result["displacement"], state.rest, out=result["displacement"])
     foam = result["foam"] if result["foam"] is not None else state.no_foam
+    for _, add in additions:
+        foam = add(state.rest, positions, result["normal"], foam)
     ocean_mesh.write(data, positions, result["normal"], foam)
     if material.is_water_material(obj.active_material):
         osl.set_time(obj.active_material, t)

@@ -85,6 +85,11 @@ class WaveModel:
         tiled model, else None."""
         raise NotImplementedError
 
+    def surface(self):
+        """The core model this engine evaluates, for core.query (a query.Surface, or a model
+        with an adapter there): surface queries at world points answer from the same waves."""
+        raise NotImplementedError(f"the {self.label} model answers no surface queries")
+
 
 @functools.lru_cache(maxsize=64)  # the lod integrals take tenths of a second; frames need none
 def _choose_detail(cls, params, spacing, wave_count, tolerance):
@@ -148,6 +153,9 @@ class FFTModel(WaveModel):
         out["tile"] = grid
         return out
 
+    def surface(self):
+        return self.ocean
+
 
 class _WaveSetModel(WaveModel):
     """A fixed set of Gerstner waves evaluated at the mesh's own points (no tile)."""
@@ -179,6 +187,9 @@ class _WaveSetModel(WaveModel):
         out["foam"] = None if foam_history is None else foam_history(t, out["jacobian"])
         out["tile"] = None
         return out
+
+    def surface(self):
+        return self.waves
 
 
 class GerstnerModel(_WaveSetModel):

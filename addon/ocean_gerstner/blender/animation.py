@@ -1,0 +1,67 @@
+"""An object's own animation as functions of the frame, read from its F-curves: never from the
+values the add-on writes (floating poses go to the delta transform) and never through frame_set,
+so any frame's answer is the same in any order, inside handlers too."""
+
+import numpy as np
+from bpy_extras import anim_utils
+
+CHANNELS = (("location", 0), ("location", 1), ("location", 2))
+CHANNELS += (("rotation_euler", 0), ("rotation_euler", 1), ("rotation_euler", 2))
+
+
+def _fcurves(obj):
+    data = obj.animation_data
+    if data is None or data.action is None:
+        return ()
+    # Blender 4.4+ keeps F-curves in the assigned slot's channelbag; 4.2 on the action.
+    assigned = getattr(anim_utils, "animdata_get_channelbag_for_assigned_slot", None)
+    if assigned is None:
+        return tuple(data.action.fcurves)
+    bag = assigned(data)
+    return () if bag is None else tuple(bag.fcurves)
+
+
+class Track:
+    """The object's location and XYZ Euler rotation at any (sub)frame: each channel from its
+    F-curve if it has one, else the value it holds."""
+
+    def __init__(self, obj):
+        curves = {(fc.data_path, fc.array_index): fc for fc in _fcurves(obj) if not fc.mute}
+        self._curves = [curves.get(c) for c in CHANNELS]
+        self._static = [getattr(obj, path)[i] for path, i in CHANNELS]
+
+    def values(self, frame):
+        """(location (3,), rotation (3,)) at `frame`."""
+        v = [
+            s if c is None else c.evaluate(frame)
+            for c, s in zip(self._curves, self._static, strict=True)
+        ]
+        return np.array(v[:3]), np.array(v[3:])
+
+    def signature(self):
+        """Bytes that change whenever the motion may: the static values and every animated
+        channel's keys, handles, interpolation and extrapolation."""
+        parts = [np.array(self._static).tobytes()]
+        for fc in self._curves:
+            if fc is None:
+                parts.append(b"-")
+                continue
+            n = len(fc.keyframe_points)
+            keys = np.empty(6 * n)
+            for i, prop in enumerate(("co", "handle_left", "handle_right")):
+                block = np.empty(2 * n)
+                fc.keyframe_points.foreach_get(prop, block)
+                keys[2 * i * n : 2 * (i + 1) * n] = block
+            kinds = [k.interpolation for k in fc.keyframe_points]
+            parts += [keys.tobytes(), fc.extrapolation.encode(), "".join(kinds).encode()]
+            parts.append(str(len(fc.modifiers)).encode())
+        return b"|".join(parts)
+
+
+def fps(scene):
+    return scene.render.fps / scene.render.fps_base
+
+
+def rotation_z(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -1,0 +1,151 @@
+"""Wakes: objects marked `ocean_float.wake` leave a Kelvin wake, bow wave and foam trail in their
+ocean, added to the surface the updater writes (its SURFACE_HOOKS).
+
+A source's wake is core.wake.KelvinWake built from its animation: its world position sampled at
+every frame of the scene's range, started `wake_history` earlier so frame 1 already shows the
+wake of where it came from, read from its F-curves (animation.Track), so any frame renders
+alone. It is built once per change of the path or settings and kept. Each frame evaluates it only
+at the vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
+"""
+
+import math
+
+import bpy
+import numpy as np
+
+from .. import translate
+from ..core import wake as core_wake
+from . import animation, updater
+
+_cache = {}  # source session_uid -> (what it was built from, build number, KelvinWake)
+_builds = [0]
+
+
+def sources(ocean, scene):
+    return [o for o in scene.objects if o.ocean_float.wake and o.ocean_float.ocean == ocean]
+
+
+def _set_error(obj, message):
+    if obj.ocean_float.last_error != message:
+        obj.ocean_float.last_error = message
+
+
+def _path(obj, ocean, scene):
+    """(ocean times (T,), world xy (T, 2)) of obj's footprint centre, one sample per frame."""
+    s, fs = ocean.ocean_gerstner, obj.ocean_float
+    fps = animation.fps(scene)
+    if s.time_speed <= 0:
+        raise ValueError("wakes need the ocean's Time Speed > 0 (its waves run forward)")
+    start = scene.frame_start - math.ceil(fs.wake_history * fps)
+    frames = np.arange(start, scene.frame_end + 1, dtype=np.float64)
+    track = animation.Track(obj)
+    xy = np.empty((len(frames), 2))
+    centre = np.array(fs.hull_centre)
+    for i, frame in enumerate(frames):
+        location, rotation = track.values(frame)
+        xy[i] = location[:2] + animation.rotation_z(rotation[2])[:2, :2] @ centre
+    return np.array([translate.ocean_time(f, fps, s) for f in frames]), xy
+
+
+def wake_of(obj, ocean, scene):
+    """(build number, KelvinWake) of source obj on ocean, rebuilt when what it depends on
+    changed. Raises the core's ValueError on settings it refuses."""
+    s, fs = ocean.ocean_gerstner, obj.ocean_float
+    depth = float(s.depth) if s.use_finite_depth else math.inf
+    foam_decay = float(s.foam_decay_time) if s.foam_enabled else 0.0
+    settings = (fs.wake_radius, fs.wake_depth, fs.wake_history, tuple(fs.hull_centre))
+    clock = (scene.frame_start, scene.frame_end, animation.fps(scene), s.time_speed, s.time_offset)
+    key = (animation.Track(obj).signature(), settings, clock, depth, foam_decay)
+    cached = _cache.get(obj.session_uid)
+    if cached is not None and cached[0] == key:
+        return cached[1], cached[2]
+    times, xy = _path(obj, ocean, scene)
+    built = core_wake.KelvinWake(
+        times,
+        xy,
+        radius=fs.wake_radius,
+        draft=fs.wake_depth,
+        depth=depth,
+        history=fs.wake_history,
+        foam_decay=foam_decay,
+    )
+    _builds[0] += 1
+    _cache[obj.session_uid] = (key, _builds[0], built)
+    return _builds[0], built
+
+
+def surface_hook(ocean, scene, t):
+    """updater.SURFACE_HOOKS entry: the wakes of the ocean's sources at ocean time t."""
+    wakes, keys = [], []
+    for obj in sources(ocean, scene):
+        try:
+            number, built = wake_of(obj, ocean, scene)
+        except (ValueError, RuntimeError, MemoryError) as exc:  # the sea is written regardless
+            _set_error(obj, f"{obj.name}: wake: {exc}")
+            continue
+        if not obj.ocean_float.enabled:
+            _set_error(obj, "")
+        wakes.append(built)
+        keys.append(number)
+    if not wakes:
+        return None
+    matrix = np.array(ocean.matrix_world)
+    return tuple(keys), lambda rest, pos, normals, foam: add(
+        wakes, matrix, t, rest, pos, normals, foam
+    )
+
+
+def add(wakes, matrix, t, rest, positions, normals, foam):
+    """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
+    displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
+    rest points inside each wake's bounds are evaluated."""
+    lin = matrix[:3, :3]
+    a, b, lin_inv = lin[:2, :2], matrix[:2, 3], np.linalg.inv(lin)
+    a_inv = np.linalg.inv(a)
+    xy = rest[:, :2]
+    foam_out = None
+    for built in wakes:
+        box = built.bounds(t)
+        if box is None:
+            continue
+        corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
+        local = (corners - b) @ a_inv.T
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        inside = np.flatnonzero(
+            (xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1])
+        )
+        if not inside.size:
+            continue
+        fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
+        f = built.evaluate(xy[inside] @ a.T + b, t, fields)
+        positions[inside] += (f["displacement"] @ lin_inv.T).astype(np.float32)
+        # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units.
+        slope = (f["gradient"] @ a) / lin[2, 2]
+        n = normals[inside].astype(np.float64)
+        n[:, :2] -= n[:, 2:] * slope
+        normals[inside] = n / np.linalg.norm(n, axis=1)[:, None]
+        if "foam" in f:
+            if foam_out is None:
+                foam_out = foam.copy()
+            foam_out[inside] = np.maximum(foam_out[inside], f["foam"])
+    return foam if foam_out is None else foam_out
+
+
+@bpy.app.handlers.persistent
+def on_load_post(*_args):
+    _cache.clear()  # session_uids are new after a load
+
+
+def register():
+    if surface_hook not in updater.SURFACE_HOOKS:
+        updater.SURFACE_HOOKS.append(surface_hook)
+    if on_load_post not in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.insert(0, on_load_post)  # before the updater rewrites
+
+
+def unregister():
+    while on_load_post in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(on_load_post)
+    while surface_hook in updater.SURFACE_HOOKS:
+        updater.SURFACE_HOOKS.remove(surface_hook)
+    _cache.clear()

@@ -1,0 +1,132 @@
+"""Wakes in the written mesh: a boat crossing the ocean displaces the water behind it and leaves
+the water ahead untouched, its foam trail fades with the ocean's foam decay time, a frame does
+not depend on the frames before, and only the vertices inside the wake's bounds are evaluated."""
+
+import math
+
+import numpy as np
+import pytest
+from bpy_session import attribute, positions
+
+pytestmark = pytest.mark.blender
+
+SPEED = 5.0  # m/s along +x
+
+
+def _scene_with_boat(scene, wake=True):
+    import bpy
+
+    assert bpy.ops.ocean_gerstner.add(
+        model="SEED_REPORT",  # centimetre waves: the wake stands out
+        size=120.0,
+        vertex_resolution=241,
+        add_camera=False,
+        add_sun=False,
+        add_sky=False,
+        add_horizon=False,
+    ) == {"FINISHED"}
+    ocean = bpy.context.object
+    bpy.ops.mesh.primitive_cube_add(size=1.0)
+    boat = bpy.context.object
+    boat.scale = (6.0, 2.4, 1.0)
+    scene.frame_start, scene.frame_end = 1, 48
+    fps = scene.render.fps / scene.render.fps_base
+    for frame in (1, 48):
+        boat.location = (-30.0 + SPEED * (frame - 1) / fps, 0.0, 0.0)
+        boat.keyframe_insert("location", frame=frame)
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o in (boat, ocean))
+    bpy.context.view_layer.objects.active = ocean
+    assert bpy.ops.ocean_gerstner.float(wake=wake) == {"FINISHED"}
+    from ocean_gerstner.blender import animation
+
+    for fc in animation._fcurves(boat):  # it has been crossing at SPEED before frame 1
+        fc.extrapolation = "LINEAR"
+        for key in fc.keyframe_points:
+            key.interpolation = "LINEAR"
+    return ocean, boat
+
+
+def _rest(ocean):
+    return attribute(ocean, "ocean_rest", 3)[:, :2]
+
+
+def test_the_wake_displaces_the_water_behind_the_boat_and_not_ahead(scene):
+    ocean, boat = _scene_with_boat(scene)
+    scene.frame_set(40)
+    with_wake = positions(ocean)
+    x = boat.matrix_world.translation.x
+    boat.ocean_float.wake = False
+    scene.frame_set(41)
+    scene.frame_set(40)
+    diff = np.abs(with_wake - positions(ocean))
+    rest = _rest(ocean)
+    behind = rest[:, 0] - x
+    # inside Kelvin's wedge (19.47°), 10-40 m astern
+    wedge = (behind < -10) & (behind > -40) & (np.abs(rest[:, 1]) < -behind * math.tan(0.34))
+    ahead = behind > 4 * boat.ocean_float.wake_radius + 8
+    print(f"wake: max |dz| astern {diff[wedge, 2].max():.3f} m, ahead {diff[ahead].max():.1e} m")
+    assert diff[wedge, 2].max() > 0.03
+    assert np.all(diff[ahead] == 0)
+
+
+def test_the_foam_trail_fades_with_the_oceans_foam_decay_time(scene):
+    """Behind the bow the trail at age a holds e^{−a/τ} of the foam laid there (its streaks
+    also widen with age, the same for both τ): the ratio of two τ's trails is the ratio of
+    their fades."""
+    ocean, boat = _scene_with_boat(scene)
+    scene.frame_set(40)
+    x = boat.matrix_world.translation.x
+    rest = _rest(ocean)
+    on_track = np.flatnonzero((np.abs(rest[:, 1]) < 0.3) & (rest[:, 0] < x - 12))
+    trail, sea = {}, {}
+    for tau in (2.0, 4.0):
+        ocean.ocean_gerstner.foam_decay_time = tau
+        for wake, out in ((True, trail), (False, sea)):
+            boat.ocean_float.wake = wake
+            scene.frame_set(40)
+            out[tau] = attribute(ocean, "ocean_foam", 1)[on_track]
+    age = (x - rest[on_track, 0]) / SPEED
+    # unsaturated, and where the written maximum of the sea's foam and the trail's is the trail
+    keep = (trail[2.0] > 1e-3) & (trail[4.0] < 0.9)
+    keep &= (trail[2.0] > sea[2.0]) & (trail[4.0] > sea[4.0])
+    assert keep.sum() > 5
+    want = -age[keep] * (1 / 2.0 - 1 / 4.0)
+    got = np.log(trail[2.0][keep] / trail[4.0][keep])
+    np.testing.assert_allclose(got, want, rtol=0.15, atol=0.05)
+
+
+def test_a_wake_frame_depends_on_its_frame_alone(scene):
+    from ocean_gerstner.blender import runtime, wakes
+
+    ocean, _ = _scene_with_boat(scene)
+    scene.frame_set(30)
+    alone = positions(ocean), attribute(ocean, "ocean_foam", 1)
+    for frame in (1, 2, 3, 29, 31, 47):
+        scene.frame_set(frame)
+    runtime.clear()
+    wakes.on_load_post()  # rebuilt from nothing
+    scene.frame_set(30)
+    np.testing.assert_array_equal(positions(ocean), alone[0])
+    np.testing.assert_array_equal(attribute(ocean, "ocean_foam", 1), alone[1])
+
+
+def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypatch):
+    from ocean_gerstner.core import wake
+
+    ocean, boat = _scene_with_boat(scene)
+    boat.ocean_float.wake_history = 3.0
+    counted = []
+    evaluate = wake.KelvinWake.evaluate
+
+    def counting(self, points_xy, t, fields=wake.FIELDS):
+        counted.append((len(points_xy), self.bounds(t)))
+        return evaluate(self, points_xy, t, fields)
+
+    monkeypatch.setattr(wake.KelvinWake, "evaluate", counting)
+    scene.frame_set(12)
+    ((count, box),) = counted
+    rest = _rest(ocean)
+    inside = (rest[:, 0] >= box[0]) & (rest[:, 0] <= box[2])
+    inside &= (rest[:, 1] >= box[1]) & (rest[:, 1] <= box[3])
+    assert count == inside.sum() < 0.5 * len(rest)
