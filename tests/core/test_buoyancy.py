@@ -224,3 +224,27 @@ def test_bad_arguments_are_refused(kwargs, name):
     }
     with pytest.raises(ValueError, match=f"^{name} "):
         buoyancy.float_pose(**args)
+
+
+def test_a_plane_cache_changes_speed_only_and_the_time_step_little():
+    """Past planes memoised on a half-frame lattice: a frame's pose is the same computed fresh
+    or after other frames filled the cache, and within a small fraction of the unrounded pose."""
+    waves = WaveSet.from_spectrum(OceanParams(wind_speed=8.0, seed=3), 12, 0.5)
+    hull = buoyancy.Hull.box(6.0, 2.5, draft=0.2)
+
+    def pose(t, cache):
+        return buoyancy.float_pose(
+            waves, hull, t, lambda s: (3.0 * s, 1.0), 0.2, response_time=0.5,
+            time_step=1 / 48, plane_cache=cache,
+        )  # fmt: skip
+
+    cache = {}
+    for frame in range(20, 40):
+        pose(frame / 24, cache)
+    warm, fresh = pose(40 / 24, cache), pose(40 / 24, {})
+    np.testing.assert_array_equal(warm.location, fresh.location)
+    np.testing.assert_array_equal(warm.matrix, fresh.matrix)
+    exact = buoyancy.float_pose(
+        waves, hull, 40 / 24, lambda s: (3.0 * s, 1.0), 0.2, response_time=0.5
+    )
+    assert abs(warm.heave - exact.heave) < 0.02 * np.abs(waves.amplitude).sum()

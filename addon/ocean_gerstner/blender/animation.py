@@ -41,7 +41,8 @@ class Track:
     def signature(self):
         """Bytes that change whenever the motion may: the static values and every animated
         channel's keys, handles, interpolation and extrapolation."""
-        parts = [np.array(self._static).tobytes()]
+        held = [s for c, s in zip(self._curves, self._static, strict=True) if c is None]
+        parts = [np.array(held).tobytes()]  # an animated channel holds its current value
         for fc in self._curves:
             if fc is None:
                 parts.append(b"-")

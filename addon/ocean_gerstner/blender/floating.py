@@ -26,6 +26,8 @@ from . import animation, surface
 from .oceans import is_ocean
 
 RESPONSE_SAMPLES = 24  # past planes of the response convolution (core: < 1 % error)
+_PLANE_CACHE_SIZE = 4096  # past planes kept per floating object (3 floats each)
+_plane_caches = {}  # object session_uid -> (what its planes depend on, {time index: plane})
 NO_OCEAN = "its ocean was deleted or is not set: not floating (pick an ocean)"
 
 
@@ -182,6 +184,8 @@ def poses(obj, scene, frames):
     fps = animation.fps(scene)
     track = animation.Track(obj)
     hull = hull_of(s)
+    tau, samples = response(s.response_time, fps)
+    cache = _plane_cache(obj, world, track, fps) if tau > 0 else None
     out = []
     for frame in frames:
         pose = buoyancy.float_pose(
@@ -191,8 +195,10 @@ def poses(obj, scene, frames):
             position=lambda t: track.values(t * fps)[0][:2],
             heading=lambda t: float(track.values(t * fps)[1][2]),
             lock_heading=s.lock_heading,
-            response_time=s.response_time,
-            response_samples=RESPONSE_SAMPLES,
+            response_time=tau,
+            response_samples=samples,
+            time_step=None if cache is None else 0.5 / fps,
+            plane_cache=cache,
         )
         own_location, own_euler = track.values(frame)
         own_rotation = np.array(Euler(tuple(own_euler), "XYZ").to_matrix())
@@ -200,6 +206,35 @@ def poses(obj, scene, frames):
         location = pose.location + np.array([0.0, 0.0, world.base])
         out.append(FloatFrame(location, tilt @ own_rotation, own_location, own_rotation, tilt))
     return out
+
+
+def response(response_time, fps):
+    """(response time, samples) of the convolution: its cells (8τ/S wide) made a whole number
+    of frames, about RESPONSE_SAMPLES of them, so that each frame's past planes fall on half
+    frames that later frames share (τ moves by at most half a cell: imperceptible)."""
+    if response_time == 0:
+        return 0.0, RESPONSE_SAMPLES
+    span = buoyancy.RESPONSE_WINDOW * response_time * fps  # frames the convolution covers
+    cell = max(1, round(span / RESPONSE_SAMPLES))
+    samples = min(256, max(2, round(span / cell)))
+    return samples * cell / (buoyancy.RESPONSE_WINDOW * fps), samples
+
+
+def _plane_cache(obj, world, track, fps):
+    """The past planes of `obj`, kept while its sea, path and footprint stay the same."""
+    s = obj.ocean_float
+    depends = (
+        world.surface,  # held here, so its id cannot be reused while the entry lives
+        world.linear.tobytes(),
+        world.local(np.zeros((1, 2))).tobytes(),
+        (world.speed, world.offset, fps),
+        track.signature(),
+        (tuple(s.hull_size), tuple(s.hull_centre)),
+    )
+    entry = _plane_caches.get(obj.session_uid)
+    if entry is None or entry[0] != depends or len(entry[1]) > _PLANE_CACHE_SIZE:
+        entry = _plane_caches[obj.session_uid] = (depends, {})
+    return entry[1]
 
 
 def _euler(matrix, compatible=None):
@@ -263,7 +298,8 @@ def on_frame_change(scene, depsgraph=None):
 
 @bpy.app.handlers.persistent
 def on_load_post(*_args):
-    # A file may hold floaters whose ocean is gone: they stop, saying why.
+    # session_uids are new; a file may hold floaters whose ocean is gone: they stop, saying why.
+    _plane_caches.clear()
     for scene in bpy.data.scenes:
         update_scene(scene)
 
@@ -427,6 +463,7 @@ def register():
 
 
 def unregister():
+    _plane_caches.clear()
     bpy.types.VIEW3D_MT_object.remove(menu_float)
     del bpy.types.Object.ocean_float
     bpy.utils.unregister_class(FloatSettings)

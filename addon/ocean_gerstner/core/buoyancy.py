@@ -127,6 +127,8 @@ def float_pose(
     lock_heading=True,
     response_time=0.0,
     response_samples=24,
+    time_step=None,
+    plane_cache=None,
 ):
     """The pose of `hull` floating on `model` (a query.Surface or a model with an adapter:
     WaveSet, FFTOcean) at time t (s), with its origin over world `position` (x, y) (m) and its
@@ -138,7 +140,13 @@ def float_pose(
     `response_time` τ (s, 0 = none) low-passes the plane as the module says, over
     `response_samples` past times (each costs one query of the hull points). For a moving
     object, pass `position` and `heading` as functions of time (its animation): the past planes
-    are then fitted where and as the object was."""
+    are then fitted where and as the object was.
+
+    `time_step` (s) moves each past time to its nearest multiple n·time_step; `plane_cache` (a
+    dict the caller keeps for one object, path, hull and sea, emptied when any changes) then
+    memoises the plane fitted at n·time_step by n. Frames of an animation share their past
+    planes that way (a response of cells whole frames wide, time_step half a frame: playback
+    fits one new plane per frame), and a plane is still a function of n alone."""
     surface = query.as_surface(model)
     if not isinstance(hull, Hull):
         raise ValueError(f"hull = {hull!r} must be a Hull (e.g. Hull.box(length, width))")
@@ -147,14 +155,25 @@ def float_pose(
     if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):
         raise ValueError(f"response_samples = {response_samples!r} must be an integer in [2, 256]")
     lags, weights = response_weights(tau, response_samples)
+    if time_step is not None:
+        time_step = _check_number("time_step", time_step, 0.0, MAX_RESPONSE_TIME, True, "s")
     planes = []
     for lag in lags:
-        xy, yaw = _where(position, heading, t - lag)
-        c, s = math.cos(yaw), math.sin(yaw)
-        offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
-        design = np.column_stack([np.ones(len(offsets)), offsets])
-        # Least-squares plane z = a + gx·dx + gy·dy around the origin, from the P heights.
-        planes.append(np.linalg.pinv(design) @ query.heights(surface, xy + offsets, t - lag))
+        when = t - lag
+        key = when if time_step is None else round(when / time_step)
+        if time_step is not None:
+            when = key * time_step
+        plane = None if plane_cache is None else plane_cache.get(key)
+        if plane is None:
+            xy, yaw = _where(position, heading, when)
+            c, s = math.cos(yaw), math.sin(yaw)
+            offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
+            design = np.column_stack([np.ones(len(offsets)), offsets])
+            # Least-squares plane z = a + gx·dx + gy·dy around the origin, from the P heights.
+            plane = np.linalg.pinv(design) @ query.heights(surface, xy + offsets, when)
+            if plane_cache is not None:
+                plane_cache[key] = plane
+        planes.append(plane)
     a, gx, gy = weights @ np.array(planes)
     xy, heading = _where(position, heading, t)
     c, s = math.cos(heading), math.sin(heading)
