@@ -125,7 +125,7 @@ class FloatSettings(bpy.types.PropertyGroup):
     wake_history: FloatProperty(
         name="Wake History",
         description="How long the wake behind the object lives (s): cost grows with it",
-        default=15.0,
+        default=8.0,
         min=1.0,
         max=120.0,
         unit="TIME_ABSOLUTE",
