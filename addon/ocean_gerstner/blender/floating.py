@@ -160,13 +160,12 @@ def footprint(obj):
 
 class FloatFrame(NamedTuple):
     """A floating object at one frame, world axes: `location` (3,) of its origin, `rotation`
-    (3, 3) its orientation; `own_location`, `own_rotation` (3, 3) what its own transform gives
-    and `tilt` (3, 3) the rotation the water adds (rotation = tilt·own_rotation)."""
+    (3, 3) its orientation, `own_location` (3,) where its own transform puts it and `tilt`
+    (3, 3) the rotation the water adds to its own (rotation = tilt·own rotation)."""
 
     location: np.ndarray
     rotation: np.ndarray
     own_location: np.ndarray
-    own_rotation: np.ndarray
     tilt: np.ndarray
 
 
@@ -204,7 +203,7 @@ def poses(obj, scene, frames):
         own_rotation = np.array(Euler(tuple(own_euler), "XYZ").to_matrix())
         tilt = pose.matrix @ animation.rotation_z(own_euler[2]).T
         location = pose.location + np.array([0.0, 0.0, world.base])
-        out.append(FloatFrame(location, tilt @ own_rotation, own_location, own_rotation, tilt))
+        out.append(FloatFrame(location, tilt @ own_rotation, own_location, tilt))
     return out
 
 
@@ -262,9 +261,9 @@ def stop(obj):
     _write(obj, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
-def apply(obj, scene, raise_errors=False):
+def apply(obj, scene):
     """Pose `obj` for the scene's current frame (or return it to its own transform when it does
-    not float). Errors stop the float and land in last_error (raised with raise_errors)."""
+    not float). Errors stop the float and land in last_error."""
     s = obj.ocean_float
     if not s.enabled:
         stop(obj)
@@ -273,8 +272,6 @@ def apply(obj, scene, raise_errors=False):
     try:
         (pose,) = poses(obj, scene, [scene.frame_current_final])
     except (ValueError, RuntimeError, MemoryError, NotImplementedError) as exc:
-        if raise_errors:
-            raise
         stop(obj)
         _set_error(s, f"{obj.name}: {exc}")
         return
