@@ -14,7 +14,7 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.VIEW3D_MT_mesh_add.append(operators.menu_add)
     updater.register()
-    floating.register_handlers()  # after the updater's: poses follow the ocean's frame
+    floating.register_handlers()
     wakes.register()
 
 

@@ -3,9 +3,10 @@
 A floating object keeps its own location and rotation (keyframed or not: they steer it); the sea
 lifts and tilts it through its delta transform, which only this module writes. The pose at a
 frame is core.buoyancy.float_pose of that frame's scene time, with the object's path read from
-its F-curves (animation.Track), so a frame renders the same pose alone or in sequence. Blender
-composes delta rotations after the object's own (world = R_delta·R_own), so R_delta is the tilt
-the water gives: R_delta = pose.matrix·Rz(heading)ᵀ.
+its F-curves (animation.Track), so a frame renders the same pose alone or in sequence; it is
+set before the frame is evaluated (frame_change_pre). Blender composes delta rotations after
+the object's own (world = R_delta·R_own), so R_delta is the tilt the water gives:
+R_delta = pose.matrix·Rz(heading)ᵀ.
 """
 
 from typing import NamedTuple
@@ -16,6 +17,7 @@ from bpy.props import (
     BoolProperty,
     FloatProperty,
     FloatVectorProperty,
+    IntProperty,
     PointerProperty,
     StringProperty,
 )
@@ -129,6 +131,17 @@ class FloatSettings(bpy.types.PropertyGroup):
         min=1.0,
         max=120.0,
         unit="TIME_ABSOLUTE",
+    )
+    # The frames the wake's path covers (its history before the first), pinned when the wake is
+    # switched on, not read from the scene's range: a render of a few frames sees the same wake.
+    wake_frame_start: IntProperty(
+        name="Wake Start",
+        description="First frame of the path the wake is made from (the object has been under "
+        "way for Wake History before it)",
+        default=1,
+    )
+    wake_frame_end: IntProperty(
+        name="End", description="Last frame of the path the wake is made from", default=250
     )
     last_error: StringProperty(name="Last Error", default="", options={"SKIP_SAVE"})
 
@@ -290,6 +303,9 @@ def update_scene(scene):
 
 @bpy.app.handlers.persistent
 def on_frame_change(scene, depsgraph=None):
+    # frame_change_pre: the pose needs nothing the frame's evaluation makes (the F-curves and the
+    # engine are read directly), and set before it, the frame's depsgraph (a render's too) sees
+    # it. Set in frame_change_post, the first render of a process drew the poses stale.
     update_scene(scene)
 
 
@@ -301,7 +317,19 @@ def on_load_post(*_args):
         update_scene(scene)
 
 
-HANDLERS = (("frame_change_post", on_frame_change), ("load_post", on_load_post))
+@bpy.app.handlers.persistent
+def on_render_change(scene, *_args):
+    # Renders evaluate the ocean's render engine (the updater switches first): pose on it.
+    update_scene(scene)
+
+
+HANDLERS = (
+    ("frame_change_pre", on_frame_change),
+    ("load_post", on_load_post),
+    ("render_init", on_render_change),
+    ("render_complete", on_render_change),
+    ("render_cancel", on_render_change),
+)
 
 
 def _target_ocean(context):
@@ -350,6 +378,8 @@ class OCEAN_GERSTNER_OT_float(bpy.types.Operator):
             s.ocean = ocean
             s.hull_size, s.hull_centre = (length, width), centre
             s.wake_radius = width / 2
+            s.wake_frame_start = context.scene.frame_start
+            s.wake_frame_end = context.scene.frame_end
             s.wake = self.wake
             s.enabled = True
             apply(o, context.scene)
@@ -424,6 +454,9 @@ class _FloatPanel:
         col.enabled = s.wake
         for name in ("wake_radius", "wake_depth", "wake_history"):
             col.prop(s, name)
+        row = col.row(align=True)
+        row.prop(s, "wake_frame_start")
+        row.prop(s, "wake_frame_end")
 
 
 class OCEAN_GERSTNER_PT_float_object(_FloatPanel, bpy.types.Panel):

@@ -2,10 +2,11 @@
 ocean, added to the surface the updater writes (its SURFACE_HOOKS).
 
 A source's wake is core.wake.KelvinWake built from its animation: its world position sampled at
-every frame of the scene's range, started `wake_history` earlier so frame 1 already shows the
-wake of where it came from, read from its F-curves (animation.Track), so any frame renders
-alone. It is built once per change of the path or settings and kept. Each frame evaluates it only
-at the vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
+every frame of its wake range (`wake_frame_start`..`wake_frame_end`, the scene's range when the
+wake was switched on), started `wake_history` earlier so the first frame already shows the wake
+of where it came from, read from its F-curves (animation.Track), so any frame renders alone. It
+is built once per change of the path or settings and kept. Each frame evaluates it only at the
+vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
 """
 
 import math
@@ -36,8 +37,10 @@ def _path(obj, ocean, scene):
     fps = animation.fps(scene)
     if s.time_speed <= 0:
         raise ValueError("wakes need the ocean's Time Speed > 0 (its waves run forward)")
-    start = scene.frame_start - math.ceil(fs.wake_history * fps)
-    frames = np.arange(start, scene.frame_end + 1, dtype=np.float64)
+    if fs.wake_frame_end <= fs.wake_frame_start:
+        raise ValueError("the wake's frame range is empty (Wake Start must be before End)")
+    start = fs.wake_frame_start - math.ceil(fs.wake_history * fps)
+    frames = np.arange(start, fs.wake_frame_end + 1, dtype=np.float64)
     track = animation.Track(obj)
     xy = np.empty((len(frames), 2))
     centre = np.array(fs.hull_centre)
@@ -54,7 +57,8 @@ def wake_of(obj, ocean, scene):
     depth = float(s.depth) if s.use_finite_depth else math.inf
     foam_decay = float(s.foam_decay_time) if s.foam_enabled else 0.0
     settings = (fs.wake_radius, fs.wake_depth, fs.wake_history, tuple(fs.hull_centre))
-    clock = (scene.frame_start, scene.frame_end, animation.fps(scene), s.time_speed, s.time_offset)
+    clock = (fs.wake_frame_start, fs.wake_frame_end, animation.fps(scene))
+    clock += (s.time_speed, s.time_offset)
     key = (animation.Track(obj).signature(), settings, clock, depth, foam_decay)
     cached = _cache.get(obj.session_uid)
     if cached is not None and cached[0] == key:
