@@ -47,7 +47,8 @@ def test_ten_register_cycles_leave_nothing_behind():
     result = json.loads(proc.stdout.split("RESULT", 1)[1])
     before, during, after = result["before"], result["registered"], result["after"]
     assert during["property"] and during["menu"] and len(during["classes"]) == result["count"]
-    assert result["count"] >= 14  # add, presets, panels, and the bake and playback ones
+    # add, presets, panels, the bake and playback ones, and the floating ones
+    assert result["count"] >= 18
     assert sum(during["handlers"].values()) > sum(before["handlers"].values())
     assert after == before
     assert not after["property"] and not after["menu"] and after["classes"] == []
