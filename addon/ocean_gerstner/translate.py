@@ -76,7 +76,11 @@ def engine_detail(s, render=False):
     viewport or the render. Raises the core's ValueError on bad values."""
     spacing = float(s.size) / (vertex_count(s, render) - 1)
     tolerance = float(s.tolerance) if s.use_tolerance else None
-    return model_of(s).choose_detail(ocean_params(s, render), spacing, int(s.wave_count), tolerance)
+    model = model_of(s)
+    options = {name: getattr(s, name) for name in model.options}  # the model's own settings
+    return model.choose_detail(
+        ocean_params(s, render), spacing, int(s.wave_count), tolerance, **options
+    )
 
 
 def foam_settings(s):

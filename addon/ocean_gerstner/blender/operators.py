@@ -3,7 +3,8 @@
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
-from . import floor, material, presets_io, scene_setup, shading, updater
+from ..core import models
+from . import floor, horizon_mesh, material, presets_io, scene_setup, shading, updater
 from .oceans import active_ocean
 from .properties import OceanSettings
 
@@ -21,6 +22,9 @@ _OVERRIDES = (
     "seed",
     "tile_size",
     "choppiness",
+    "cascade_count",
+    "cascade_size",
+    "horizon_distance",
     "foam_enabled",
     "add_floor",
 )
@@ -63,6 +67,9 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
     seed: _setting("seed")
     tile_size: _setting("tile_size")
     choppiness: _setting("choppiness")
+    cascade_count: _setting("cascade_count")
+    cascade_size: _setting("cascade_size")
+    horizon_distance: _setting("horizon_distance")
     foam_enabled: _setting("foam_enabled")
     add_floor: _setting("add_floor")
     add_camera: BoolProperty(
@@ -143,12 +150,13 @@ class OCEAN_GERSTNER_OT_add(bpy.types.Operator):
                 scene, collection, values["size"], height=max(2.0, 0.03 * values["size"])
             )
             created += [cam.data, cam]
+            horizon_mesh.fit_camera(cam, values["horizon_distance"])
         if self.add_sun:
             sun = scene_setup.add_sun(collection)
             created += [sun.data, sun]
         if self.add_sky:
             created.append(scene_setup.add_sky(scene))
-        if self.add_horizon:
+        if self.add_horizon and not models.get(values["model"]).textured:  # it has its own
             horizon = scene_setup.add_horizon(obj, collection, mat)
             created += [horizon.data, horizon]
         scene.render.use_lock_interface = True  # renders read the mesh the handler writes

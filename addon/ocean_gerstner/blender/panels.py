@@ -3,7 +3,7 @@
 import bpy
 
 from .. import translate
-from . import presets_io
+from . import horizon_mesh, presets_io
 from .oceans import active_ocean
 
 
@@ -57,7 +57,7 @@ class _Main:
         col.prop(s, "spreading")
         col.prop(s, "swell")
         col.prop(s, "seed")
-        for name in ("choppiness", "tile_size"):
+        for name in ("choppiness", "tile_size", "cascade_count", "cascade_size"):
             if name in reads:
                 col.prop(s, name)
         if "tolerance" in reads:
@@ -76,6 +76,12 @@ class _Main:
         if "steepness" in reads:
             col.prop(s, "steepness")
         _draw_detail(col, s)
+        if translate.model_of(s).textured:  # the horizon mesh replaces the plane
+            col = layout.column(align=True)
+            col.prop(s, "horizon_distance")
+            note = horizon_mesh.follow_note(obj)
+            if note:
+                col.label(text=note, icon="VIEW_CAMERA")
         col = layout.column(align=True)
         col.prop(s, "size")
         col.prop(s, "vertex_resolution", text="Vertices Viewport")

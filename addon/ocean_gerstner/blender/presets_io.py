@@ -125,9 +125,11 @@ def validate(values):
     """ValueError (the core's, naming the field) unless the settings `values` make a valid
     ocean for the viewport and the render."""
     namespace = types.SimpleNamespace(**values)
-    translate.model_of(namespace)
+    model = translate.model_of(namespace)
     for render in (False, True):
         translate.ocean_params(namespace, render=render)
+        if model.options:  # the model's own settings are checked where it reads them
+            translate.engine_detail(namespace, render=render)
 
 
 def settings_values(settings):

@@ -163,6 +163,24 @@ class OceanSettings(bpy.types.PropertyGroup):
         description="Random seed of the wave phases and amplitudes",
         **_limits("seed", int),
     )
+    cascade_count: IntProperty(
+        name="Cascades",
+        description="FFT tiles of incommensurate sizes summed into one sea (FFT Cascades)",
+        **_limits("cascade_count", int),
+    )
+    cascade_size: FloatProperty(
+        name="Largest Tile",
+        description="Side of the largest cascade's tile (m); 0 chooses the sizes from the spectrum",
+        unit="LENGTH",
+        **_limits("cascade_size"),
+    )
+    horizon_distance: FloatProperty(
+        name="Horizon Limit",
+        description="Farthest the sea reaches (m): it goes to the horizon of the viewpoint's "
+        "height plus a margin, at least 20 km, never past this",
+        unit="LENGTH",
+        **_limits("horizon_distance"),
+    )
 
     use_tolerance: BoolProperty(
         name="Auto Detail",

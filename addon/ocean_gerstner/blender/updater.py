@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from .. import translate
-from . import floor, material, osl, runtime, sun, textures
+from . import floor, horizon_mesh, material, osl, runtime, sun, textures
 from . import mesh as ocean_mesh
 from .oceans import ocean_objects
 
@@ -56,6 +56,9 @@ def _update(obj, scene, force):
     state = runtime.of(obj.data)  # this ocean's engines, prepared points and last write
     engine_key, engine = state.engine(model, translate.engine_detail(s, render), s.steepness)
     t = scene_time(scene, s)
+    if model.textured:  # drawn from images on the horizon mesh
+        return horizon_mesh.update(obj, scene, state, engine_key, engine, t, force, render)
+    horizon_mesh.release(obj)
     data = obj.data
     foam_cfg = translate.foam_settings(s)
     caustics = floor.caustics_wanted(obj, render)
@@ -170,6 +173,7 @@ HANDLERS = (
 
 
 def register():
+    horizon_mesh.register(update_object)
     for name, fn in HANDLERS:
         handlers = getattr(bpy.app.handlers, name)
         if fn not in handlers:
@@ -177,6 +181,7 @@ def register():
 
 
 def unregister():
+    horizon_mesh.unregister()
     for name, fn in HANDLERS:
         handlers = getattr(bpy.app.handlers, name)
         while fn in handlers:

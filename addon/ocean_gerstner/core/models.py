@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-from . import foam, lod
+from . import cascades, foam, lod, ranges
 from .fft_ocean import FFTOcean
 from .gerstner import WaveSet, point_table_bytes
 from .params import OceanParams
@@ -46,6 +46,8 @@ class WaveModel:
     description = ""
     settings = frozenset()  # the settings it reads besides mesh, time and foam
     tiled = False  # evaluates a periodic tile, returned as evaluate()["tile"]
+    textured = False  # drawn on the horizon mesh from per-frame images (blender/horizon_mesh.py)
+    options = ()  # settings beyond OceanParams that choose_detail takes as keywords
 
     def __init__(self, detail, steepness):
         self.detail = detail
@@ -227,6 +229,11 @@ class ReportModel(_WaveSetModel):
         return WaveSet.seed_report()
 
 
+@functools.lru_cache(maxsize=8)  # validation, the panel and the engines share one per sea
+def _cascade_ocean(params, count, largest):
+    return cascades.CascadeOcean(params, count=count, sizes=largest if largest > 0 else None)
+
+
 class _DirectSums:
     """A wave set at fixed points without a table: PointEvaluator's interface, direct sums."""
 
@@ -238,7 +245,78 @@ class _DirectSums:
         return self._waves.evaluate(self._points, t, fields=fields, dtype=dtype)
 
 
-REGISTRY = {cls.name: cls for cls in (FFTModel, GerstnerModel, ReportModel)}
+@dataclasses.dataclass(frozen=True)
+class CascadeDetail(Detail):
+    count: int = cascades.DEFAULT_COUNT
+    largest: float = 0.0  # m, the largest tile; 0: sizes from the spectrum
+
+
+class CascadeModel(WaveModel):
+    """core.cascades.CascadeOcean behind the model interface. Blender draws it on the horizon
+    mesh from per-frame images (`textured`); prepare/evaluate are the CPU path (a
+    CascadeSampler at the points), the second method the tests hold the images to."""
+
+    name = "CASCADES"
+    label = "FFT Cascades"
+    description = "Up to four incommensurate FFT tiles summed: no repetition, waves to the horizon"
+    settings = SPECTRUM_SETTINGS | {"choppiness", "resolution", "cascade_count", "cascade_size"}
+    options = ("cascade_count", "cascade_size")
+    textured = True
+
+    def __init__(self, detail, steepness):
+        super().__init__(detail, steepness)
+        self.ocean = _cascade_ocean(detail.params, detail.count, detail.largest)
+
+    @classmethod
+    def check_options(cls, cascade_count=cascades.DEFAULT_COUNT, cascade_size=0.0):
+        """(count, largest tile) validated against core.ranges; a size in (0, 0.01) m is
+        refused like any other out-of-range value (0 alone means "from the spectrum")."""
+        count = ranges.check("cascade_count", cascade_count)
+        size = ranges.check("cascade_size", cascade_size)
+        low = ranges.RANGES["tile_size"].low
+        if 0.0 < size < low:
+            raise ValueError(
+                f"cascade_size = {cascade_size!r} is outside the allowed range 0 (from the "
+                f"spectrum) or [{low:g}, {ranges.RANGES['cascade_size'].high:g}] m"
+            )
+        return count, size
+
+    @classmethod
+    def choose_detail(cls, params, vertex_spacing, wave_count, tolerance=None, **options):
+        count, size = cls.check_options(**options)
+        try:  # the sizes and grids this makes must hold: refuse them now, naming the settings
+            _cascade_ocean(params, count, size)
+        except ValueError as exc:
+            raise ValueError(f"cascade_count = {count}, cascade_size = {size:g}: {exc}") from None
+        return CascadeDetail(params, 0, 0.0, float(vertex_spacing), False, count, size)
+
+    @classmethod
+    def key(cls, detail, steepness):
+        return (cls.name, detail.params, detail.count, detail.largest)
+
+    @classmethod
+    def describe(cls, detail):
+        ocean = _cascade_ocean(detail.params, detail.count, detail.largest)
+        tiles = ", ".join(f"{s:.4g} m" for s in ocean.sizes)
+        return f"{detail.count} cascades: {tiles}"
+
+    def prepare(self, points_xy):
+        spacing = self.detail.vertex_spacing
+        return self.ocean.sampler(points_xy, footprint=spacing if spacing > 0 else None)
+
+    def foam_history(self, prepared, threshold, decay_time):
+        return self.ocean.foam_history(prepared, threshold=threshold, decay_time=decay_time)
+
+    def evaluate(self, prepared, t, foam_history=None, jacobian=False):
+        want_jacobian = jacobian or foam_history is not None
+        fields = FIELDS + (("jacobian",) if want_jacobian else ())
+        out = prepared.evaluate(t, fields, dtype=np.float32)
+        out["foam"] = None if foam_history is None else foam_history(t, out["jacobian"])
+        out["tile"] = None
+        return out
+
+
+REGISTRY = {cls.name: cls for cls in (FFTModel, GerstnerModel, ReportModel, CascadeModel)}
 DEFAULT = FFTModel.name
 
 

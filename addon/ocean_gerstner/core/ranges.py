@@ -42,6 +42,10 @@ RANGES = {
     "wave_count": Range(1, 4096, 64, integer=True, soft_high=1024),
     "steepness": Range(0.0, 1.0, 0.6),
     "tolerance": Range(0.0, 1.0, 0.01, low_open=True, soft_low=0.001, soft_high=0.5),
+    # cascades and the horizon surface (models.CascadeModel, core.horizon)
+    "cascade_count": Range(1, 4, 3, integer=True),
+    "cascade_size": Range(0.0, 1e5, 0.0, soft_high=1e4),  # largest tile (m); 0 = from the spectrum
+    "horizon_distance": Range(100.0, 1e6, 200e3, soft_high=500e3),  # user cap on the reach (m)
     # foam
     "foam_threshold": Range(-1.0, 2.0, 0.87),
     "foam_softness": Range(0.0, 2.0, 0.3, low_open=True),
