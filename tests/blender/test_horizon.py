@@ -1,0 +1,150 @@
+"""The FFT Cascades ocean in Blender: the horizon mesh, its GN displacement from images (held to
+the core's CPU sampler), camera follow, refusals, and odd cameras that must still render."""
+
+import math
+
+import numpy as np
+import pytest
+from bpy_session import positions
+
+pytestmark = pytest.mark.blender
+
+
+def _add(**kwargs):
+    import bpy
+
+    args = {"preset": "moderate_sea", "model": "CASCADES", "add_sky": False} | kwargs
+    assert bpy.ops.ocean_gerstner.add(**args) == {"FINISHED"}
+    return bpy.context.view_layer.objects.active
+
+
+def _evaluated(obj):
+    import bpy
+
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    co = np.empty(len(data.vertices) * 3, dtype=np.float32)
+    data.attributes["position"].data.foreach_get("vector", co)
+    return data, co.reshape(-1, 3).astype(np.float64)
+
+
+def _engine(obj):
+    from ocean_gerstner import translate
+    from ocean_gerstner.blender import runtime, updater
+
+    s = obj.ocean_gerstner
+    render = updater.rendering()
+    _, engine = runtime.of(obj.data).engine(
+        translate.model_of(s), translate.engine_detail(s, render), s.steepness
+    )
+    return engine.ocean
+
+
+def test_gn_displacement_matches_the_core_sampler(scene):
+    """Where every cascade is shown (mask 1), the evaluated mesh is rest + the core's summed
+    displacement (CascadeSampler: bilinear gathers of the same tiles, blended in numpy)."""
+    from ocean_gerstner.blender.cascade_textures import BLEND_ATTR
+    from ocean_gerstner.blender.updater import scene_time
+
+    obj = _add()
+    scene.frame_set(7)
+    rest = positions(obj)  # the mesh holds the rest positions; GN displaces the evaluated copy
+    data, moved = _evaluated(obj)
+    assert len(data.vertices) == len(rest)
+    ocean = _engine(obj)
+    mask = np.ones(len(rest), bool)
+    for c in range(1, ocean.count):
+        w = np.empty(len(rest) * 3, np.float32)
+        obj.data.attributes[BLEND_ATTR.format(c)].data.foreach_get("vector", w)
+        mask &= w.reshape(-1, 3)[:, 2] >= 1.0
+    assert mask.sum() > 5000
+    t = scene_time(scene, obj.ocean_gerstner)
+    want = ocean.sample(rest[mask, :2], t, ("displacement",))["displacement"]
+    got = moved[mask] - rest[mask]
+    hs = 4.0 * want[:, 2].std()
+    assert hs > 0.5
+    assert np.abs(got - want).max() < 2e-3 * hs + 1e-4
+    # Far out, skipped cascades leave only what the mask keeps, never a hole or a NaN.
+    assert np.isfinite(moved).all()
+
+
+def test_the_evaluated_surface_has_no_crack_and_reaches_the_horizon(scene):
+    """GN moves vertices only: every edge of the displaced mesh still joins two faces except
+    on the rim, which lies at the reach (≥ 20 km, past sqrt(2Rh))."""
+    obj = _add()
+    scene.frame_set(3)
+    data, moved = _evaluated(obj)
+    edges = np.empty(len(data.edges) * 2, np.int32)
+    data.edges.foreach_get("vertices", edges)
+    assert len(data.vertices) - len(data.edges) + len(data.polygons) == 1  # a disc
+    rest = positions(obj)
+    eye = scene.camera.matrix_world.translation
+    r = np.hypot(rest[:, 0] - eye.x, rest[:, 1] - eye.y)
+    height = eye.z
+    assert r.max() >= max(20e3, math.sqrt(2 * 6.371e6 * height))
+    assert len(data.vertices) < 100_000
+
+
+def test_the_horizon_follows_the_render_camera_and_snaps(scene, monkeypatch):
+    from ocean_gerstner.blender import horizon_mesh, runtime
+
+    obj = _add()
+    monkeypatch.setattr(runtime.flags, "rendering", True)  # renders follow the scene camera
+    scene.frame_set(2)
+    layout = runtime.of(obj.data).horizon.layout
+    cam = scene.camera
+    step = layout.snap[0]
+    cam.location.x = round(cam.location.x / step) * step  # the centre of a snap cell
+    scene.frame_set(3)
+    before = positions(obj)
+    cam.location.x += 0.4 * step  # inside the innermost rings' cell: nothing moves
+    scene.frame_set(4)
+    np.testing.assert_array_equal(positions(obj), before)
+    cam.location.x += 50.0
+    scene.frame_set(5)
+    after = positions(obj)
+    assert abs((after[0, 0] - before[0, 0]) - 50.0) <= step
+    assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["camera"]
+    scene.camera = None
+    scene.frame_set(6)
+    assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["origin"]
+
+
+def test_bad_cascade_settings_are_refused_and_change_nothing(scene):
+    import bpy
+
+    before = (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials))
+    with pytest.raises(RuntimeError, match=r"cascade_size = 0\.00[45].*allowed range"):
+        bpy.ops.ocean_gerstner.add(preset="moderate_sea", model="CASCADES", cascade_size=0.005)
+    assert (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials)) == before
+
+
+def test_switching_back_to_fft_restores_the_plane(scene):
+    obj = _add(add_camera=False)
+    assert obj.modifiers
+    obj.ocean_gerstner.model = "FFT"
+    s = obj.ocean_gerstner
+    assert not obj.modifiers
+    assert len(obj.data.vertices) == s.vertex_resolution**2
+    assert not s.last_error
+
+
+@pytest.mark.parametrize(
+    "location, rotation",
+    [
+        ((0.0, 0.0, 0.0), (math.radians(85), 0, 0)),  # at the mean surface, inside the waves
+        ((0.0, 0.0, -5.0), (math.radians(90), 0, 0)),  # under water
+        ((0.0, 0.0, 10.0), (math.radians(180), 0, 0)),  # straight up
+    ],
+)
+def test_odd_cameras_still_render_a_frame(scene, tmp_path, location, rotation):
+    import bpy
+
+    from ocean_gerstner import cli
+
+    _add()
+    scene.camera.location = location
+    scene.camera.rotation_euler = rotation
+    cli.configure(scene, "CYCLES", (32, 18), 1, (1, 1), False)
+    scene.render.filepath = str(tmp_path / "odd.png")
+    bpy.ops.render.render(write_still=True)
+    assert (tmp_path / "odd.png").stat().st_size > 0
