@@ -8,7 +8,7 @@ import pathlib
 import sys
 import time
 
-from . import accuracy, baseline, blender_side, core_speedup
+from . import accuracy, baseline, blender_side, core_speedup, horizon
 from . import models as bench_models
 from .common import git_revision, machine, versions
 
@@ -310,6 +310,14 @@ def write_results(ctx, path):
             baseline.table(ctx["baseline"], rev),
             "",
         ]
+    if ctx.get("horizon"):
+        lines += [
+            "",
+            "## The sea to the horizon: FFT Cascades on the horizon mesh (`bench/horizon.py`)",
+            "",
+            *horizon.table(ctx["horizon"]),
+            "",
+        ]
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -327,6 +335,8 @@ def main(argv=None):
     core = core_speedup.run(quick=args.quick)
     print("ours vs Blender's Ocean modifier")
     blender = blender_side.run(quick=args.quick)
+    print("the sea to the horizon (cascades) vs the single tile and the modifier")
+    sea_to_horizon = horizon.run(quick=args.quick)
     acc = accuracy.run(quick=args.quick)
     print("per-frame update of each model at 256²")
     models = bench_models.run(quick=args.quick)
@@ -344,6 +354,7 @@ def main(argv=None):
         "blender": blender,
         "accuracy": acc,
         "models": models,
+        "horizon": sea_to_horizon,
         "baseline": base,
         "baseline_revision": args.baseline,
         "elapsed": time.time() - start,

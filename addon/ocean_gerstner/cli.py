@@ -69,6 +69,18 @@ def parser():
     source.add_argument("--blend", type=pathlib.Path, help="render this .blend file instead")
     r.add_argument("--model", choices=models.names(), help="override the preset's wave model")
     r.add_argument(
+        "--cascades",
+        type=int,
+        metavar="N",
+        help="cascade count of the FFT Cascades model (1-4; default the preset's)",
+    )
+    r.add_argument(
+        "--camera-height",
+        type=float,
+        metavar="METRES",
+        help="put the preset scene's camera this high above the sea (default the preset's)",
+    )
+    r.add_argument(
         "--frames",
         type=_frames,
         default=None,
@@ -157,8 +169,9 @@ def configure(scene, engine=None, size=None, samples=None, frames=None, denoise=
     scene.render.use_lock_interface = True
 
 
-def build_preset_scene(preset, model=None):
-    """A fresh empty scene with the preset's ocean, camera, sun and sky."""
+def build_preset_scene(preset, model=None, cascades=None, camera_height=None):
+    """A fresh empty scene with the preset's ocean, camera, sun and sky; `cascades` overrides
+    the cascade count, `camera_height` (m) the camera's height."""
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -169,9 +182,19 @@ def build_preset_scene(preset, model=None):
     if preset not in presets:
         raise ValueError(f"unknown preset {preset!r}; available: {', '.join(sorted(presets))}")
     kwargs = {"preset": preset} if model is None else {"preset": preset, "model": model}
+    if cascades is not None:
+        kwargs["cascade_count"] = cascades
     if bpy.ops.ocean_gerstner.add(**kwargs) != {"FINISHED"}:
         raise RuntimeError(f"could not build the {preset!r} scene")
-    return bpy.context.scene
+    scene = bpy.context.scene
+    if camera_height is not None and scene.camera is not None:
+        from .blender import horizon_mesh
+
+        scene.camera.location.z = camera_height
+        scene.camera.matrix_world.translation.z = camera_height  # before the next depsgraph
+        ocean = bpy.context.view_layer.objects.active
+        horizon_mesh.fit_camera(scene.camera, ocean.ocean_gerstner.horizon_distance)
+    return scene
 
 
 def open_blend(path):
@@ -245,12 +268,17 @@ def cmd_presets():
 def cmd_render(args):
     try:
         if args.blend is not None:
-            if args.model is not None:
-                raise ValueError("--model applies to --preset scenes, not to --blend files")
+            if args.model is not None or args.cascades is not None or args.camera_height:
+                raise ValueError(
+                    "--model, --cascades and --camera-height apply to --preset scenes, not to "
+                    "--blend files"
+                )
             scene = open_blend(args.blend)
             configure(scene, args.engine, args.size, args.samples, args.frames, args.denoise)
         else:
-            scene = build_preset_scene(args.preset or "moderate_sea", args.model)
+            scene = build_preset_scene(
+                args.preset or "moderate_sea", args.model, args.cascades, args.camera_height
+            )
             configure(
                 scene,
                 args.engine or "CYCLES",

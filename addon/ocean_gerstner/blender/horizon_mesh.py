@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from ..core import horizon
+from ..core import cascades, horizon
 from . import cascade_textures, geometry_nodes, runtime
 from .mesh import GRID_KEY, REST_ATTR
 from .oceans import ocean_objects
@@ -62,8 +62,10 @@ def viewpoint(obj, scene, render):
 
 
 def finest_spacing(ocean):
-    """The finest ring spacing worth having: the last cascade's texel."""
-    return ocean.sizes[-1] / ocean.resolutions[-1]
+    """The finest ring spacing: the last cascade's texel at the cascades' default grid (128²),
+    whatever its own grid. Finer waves have centimetre heights; the shader draws their slopes
+    per pixel, so a finer render grid costs the FFT, not four times the vertices."""
+    return ocean.sizes[-1] / cascades.DEFAULT_RESOLUTION
 
 
 def _quantised_reach(height, cap):
