@@ -148,3 +148,15 @@ def test_odd_cameras_still_render_a_frame(scene, tmp_path, location, rotation):
     scene.render.filepath = str(tmp_path / "odd.png")
     bpy.ops.render.render(write_still=True)
     assert (tmp_path / "odd.png").stat().st_size > 0
+
+
+def test_the_cli_builds_a_cascade_scene_at_a_camera_height(scene):
+    from ocean_gerstner import cli
+    from ocean_gerstner.core import horizon
+
+    sc = cli.build_preset_scene("north_atlantic_storm", "CASCADES", cascades=2, camera_height=300)
+    ocean = next(o for o in sc.objects if o.ocean_gerstner.is_ocean)
+    assert ocean.ocean_gerstner.cascade_count == 2
+    assert sc.camera.location.z == 300
+    assert sc.camera.data.clip_end >= horizon.reach(300, ocean.ocean_gerstner.horizon_distance)
+    assert cli.main(["render", "--blend", "x.blend", "--camera-height", "2"]) == 1
