@@ -17,15 +17,17 @@ for preset in $(python -m ocean_gerstner presets | cut -d' ' -f1); do
     mv "$tmp/$preset-$engine/frame_0012.png" "docs/renders/${preset}_${engine,,}.png"
   done
 done
-# The sea to the horizon (FFT Cascades): camera heights in metres, 960x540, into
+# The sea to the horizon (FFT Cascades): camera heights in metres, Cycles at 960x540, EEVEE at
+# 320x180 (software GL spends over 20 min on a 960x540 frame of the cascade shader here), into
 # docs/renders/<preset>_horizon_<h>m_<engine>.png. HORIZON_PRESETS restricts the presets.
 for preset in ${HORIZON_PRESETS:-$(python -m ocean_gerstner presets | cut -d' ' -f1)}; do
   for shot in CYCLES:2 CYCLES:10 CYCLES:40 CYCLES:300 EEVEE:2 EEVEE:40; do
     engine="${shot%%:*}" height="${shot##*:}"
-    samples=32; [ "$engine" = EEVEE ] && samples=16
+    args=(--size 960x540 --samples 32 --denoise)
+    [ "$engine" = EEVEE ] && args=(--size 320x180 --samples 4)
     python -m ocean_gerstner render --preset "$preset" --model CASCADES --engine "$engine" \
-      --camera-height "$height" --frames 12 --size 960x540 --samples "$samples" --denoise \
-      --out "$tmp/$preset-$engine-$height" | tail -n 1
+      --camera-height "$height" --frames 12 "${args[@]}" --out "$tmp/$preset-$engine-$height" \
+      | tail -n 1
     mv "$tmp/$preset-$engine-$height/frame_0012.png" \
       "docs/renders/${preset}_horizon_${height}m_${engine,,}.png"
   done
