@@ -275,7 +275,10 @@ def test_osl_water_frame_renders(scene, tmp_path, fresnel_mode):
     sea = img[:18]  # Blender's pixel order: row 0 is the bottom of the frame, the sea
     assert 0.02 < img.mean() < 0.98
     assert sea.std() > 0.01  # waves and sky reflections, not a flat colour
-    assert sea[..., 2].mean() > sea[..., 0].mean()  # blue sky in the reflection
+    # The sky in the reflection: the sea is at least nearly as blue (B/R) as the sky above it
+    # (4.x's Nishita sky is warmer than 5.0's, so a plain "blue over red" is not a given).
+    sky = img[18:]
+    assert sea[..., 2].mean() / sea[..., 0].mean() > 0.8 * sky[..., 2].mean() / sky[..., 0].mean()
 
     # The frame really comes from the script nodes: red foam everywhere turns the sea red
     # (set where the add-on takes it from: osl.apply runs again when the render starts).

@@ -29,7 +29,6 @@ SUN = np.array([0.8, -0.2, 0.55]) / np.linalg.norm([0.8, -0.2, 0.55])  # towards
 SUN_COLOR = np.array([1.0, 0.9, 0.8])
 SUN_STRENGTH = 3.0
 SKY = {  # the world's sky: explicit values, none of them Blender's defaults
-    "sky_type": "MULTIPLE_SCATTERING",
     "sun_disc": False,
     "sun_elevation": 0.45,
     "sun_rotation": 1.1,
@@ -40,6 +39,19 @@ SKY = {  # the world's sky: explicit values, none of them Blender's defaults
 }
 SKY_STRENGTH = 0.4
 FLAT_SKY = (np.array([0.2, 0.35, 0.5]), 1.7)  # a world without a Sky Texture: colour, strength
+
+
+def _set_sky(node):
+    """SKY on a Sky Texture node, of the add-on's preferred type this Blender offers (4.2 and
+    4.5 have no multiple scattering: Nishita, which takes the same settings)."""
+    from ocean_gerstner.blender.scene_setup import SKY_BRIGHTNESS
+
+    offered = [i.identifier for i in node.bl_rna.properties["sky_type"].enum_items]
+    node.sky_type = next(k for k in SKY_BRIGHTNESS if k in offered)
+    for key, value in SKY.items():
+        if key == "aerosol_density" and not hasattr(node, key):
+            key = "dust_density"  # its name before 5.0
+        setattr(node, key, value)
 
 
 def _schlick(c):
@@ -88,8 +100,7 @@ def _world(scene, flat):
         background.inputs["Strength"].default_value = FLAT_SKY[1]
     else:
         sky = tree.nodes.new("ShaderNodeTexSky")
-        for key, value in SKY.items():
-            setattr(sky, key, value)
+        _set_sky(sky)
         tree.links.new(sky.outputs["Color"], background.inputs["Color"])
         background.inputs["Strength"].default_value = SKY_STRENGTH
     scene.world = world
@@ -137,8 +148,7 @@ def _sky_at(scene, directions, flat, tmp_path):
     def sky(b):
         attr = b.node("ShaderNodeAttribute", attribute_name="dir", attribute_type="GEOMETRY")
         node = b.node("ShaderNodeTexSky")
-        for key, value in SKY.items():
-            setattr(node, key, value)
+        _set_sky(node)
         b.link(attr.outputs["Vector"], node.inputs["Vector"])
         return node.outputs["Color"], 0.02
 
