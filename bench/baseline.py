@@ -18,8 +18,9 @@ import numpy as np
 
 from .common import ROOT
 
-SIZES = (64, 256, 1024)
-FRAMES = {64: 40, 256: 20, 1024: 6}
+# (vertices per side, FFT resolution typed): on the FFT nodes, and a vertex count typed off them.
+CASES = ((65, 64), (257, 256), (256, 256), (1025, 1024))
+FRAMES = {65: 40, 257: 20, 256: 20, 1025: 6}
 
 # Runs in a fresh process with PYTHONPATH at one tree's addon/: only the public operator API.
 _WORKER = r"""
@@ -29,10 +30,10 @@ import ocean_gerstner
 bpy.ops.wm.read_factory_settings(use_empty=True)
 ocean_gerstner.register()
 out = {}
-for n, frames, foam in json.loads(sys.argv[1]):
+for v, n, frames, foam in json.loads(sys.argv[1]):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.ocean_gerstner.add(model="FFT", preset="moderate_sea", size=200.0, tile_size=200.0,
-                               vertex_resolution=n + 1, resolution=str(n), foam_enabled=foam,
+                               vertex_resolution=v, resolution=str(n), foam_enabled=foam,
                                add_camera=False, add_sun=False, add_sky=False,
                                add_horizon=False)
     scene = bpy.context.scene
@@ -43,7 +44,7 @@ for n, frames, foam in json.loads(sys.argv[1]):
         start = time.perf_counter()
         scene.frame_set(f)
         samples.append(1e3 * (time.perf_counter() - start))
-    out[f"{n} {foam}"] = samples
+    out[f"{v} {n} {foam}"] = samples
 ocean_gerstner.unregister()
 print("RESULT " + json.dumps(out))
 """
@@ -78,8 +79,11 @@ def _time(addon_dir, jobs):
 
 
 def run(before, rounds=3, quick=False, log=print):
-    """[{n, foam, before_ms, after_ms}] medians over `rounds` alternating processes each."""
-    jobs = [(n, max(3, FRAMES[n] // (4 if quick else 1)), foam) for n in SIZES for foam in (0, 1)]
+    """[{vertices, n, foam, before_ms, after_ms}] medians over `rounds` alternating processes
+    each."""
+    jobs = [
+        (v, n, max(3, FRAMES[v] // (4 if quick else 1)), foam) for v, n in CASES for foam in (0, 1)
+    ]
     samples = {"before": {}, "after": {}}
     with tempfile.TemporaryDirectory() as tmp:
         trees = {"before": _extract(before, tmp), "after": ROOT / "addon"}
@@ -89,22 +93,23 @@ def run(before, rounds=3, quick=False, log=print):
                     samples[which].setdefault(key, []).extend(values)
                 log(f"  round {r + 1}: {which} done")
     rows = []
-    for n, _, foam in jobs:
-        key = f"{n} {foam}"
+    for v, n, _, foam in jobs:
+        key = f"{v} {n} {foam}"
         b, a = (float(np.median(samples[w][key])) for w in ("before", "after"))
-        rows.append({"n": n, "foam": bool(foam), "before_ms": b, "after_ms": a})
+        rows.append({"vertices": v, "n": n, "foam": bool(foam), "before_ms": b, "after_ms": a})
     return rows
 
 
 def table(rows, before):
     lines = [
-        f"| grid | foam | before ({before}) ms | after ms | after / before |",
+        f"| vertices, FFT | foam | before ({before}) ms | after ms | after / before |",
         "| --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         ratio = r["after_ms"] / r["before_ms"]
         lines.append(
-            f"| {r['n']}² | {'on' if r['foam'] else 'off'} | {r['before_ms']:.2f} | "
+            f"| {r.get('vertices', r['n'] + 1)}², {r['n']} | {'on' if r['foam'] else 'off'} | "
+            f"{r['before_ms']:.2f} | "
             f"{r['after_ms']:.2f} | {ratio:.2f} |"
         )
     return "\n".join(lines)

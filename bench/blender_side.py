@@ -15,11 +15,29 @@ import numpy as np
 from .common import median_ms, sea
 
 TILE = 200.0
-# vertices per side (cells) -> the modifier resolutions whose grid is resolution² cells per side;
-# 512 has no exact one: 22 (484², smaller, the conservative comparison) and 23 (529²).
-SIZES = {64: (8,), 256: (16,), 512: (22, 23), 1024: (32,)}
-FRAMES = {64: (6, 10), 256: (4, 6), 512: (3, 4), 1024: (3, 3)}  # (blocks, frames per block)
+# (vertices per side, FFT resolution typed, modifier resolutions to compare with). The modifier's
+# grid is resolution² cells per side. Vertices on the FFT nodes (N + 1 per side over one tile), and
+# vertex counts a user types with the FFT left at 256: 256 vertices (255 cells; the FFT takes 250,
+# the largest fast size the mesh can show) and 200 vertices (199 cells, a prime; FFT 192).
+# 512² has no exact modifier grid: 22 (484², smaller, the conservative comparison) and 23 (529²);
+# 200 vertices: 14 (196², smaller).
+CASES = (
+    (65, 64, (8,)),
+    (257, 256, (16,)),
+    (256, 256, (16,)),
+    (200, 256, (14,)),
+    (513, 512, (22, 23)),
+    (1025, 1024, (32,)),
+)
+FRAMES = {65: (6, 10), 257: (4, 6), 256: (4, 6), 200: (4, 6), 513: (3, 4), 1025: (3, 3)}
 FIELD_SETS = {"height + choppy + normals": False, "+ foam": True}
+
+
+def case_label(vertices, fft):
+    """How a row names its case: the grid when the vertices sit on the FFT nodes."""
+    if vertices == fft + 1:
+        return f"{fft}²"
+    return f"{vertices} vertices, FFT {fft} typed"
 
 
 def _register():
@@ -31,9 +49,9 @@ def _register():
     ocean_gerstner.register()
 
 
-def _scene(n, resolutions, foam):
-    """A fresh scene with our ocean (n cells, vertices on the FFT nodes) and one modifier
-    ocean per resolution, all hidden."""
+def _scene(vertices, fft, resolutions, foam):
+    """A fresh scene with our ocean (`vertices` per side, FFT resolution `fft` typed) and one
+    modifier ocean per resolution, all hidden."""
     import bpy
     from bpy_extras import anim_utils
 
@@ -52,8 +70,8 @@ def _scene(n, resolutions, foam):
         add_sky=False,
         size=TILE,
         tile_size=TILE,
-        vertex_resolution=n + 1,
-        resolution=str(n),
+        vertex_resolution=vertices,
+        resolution=str(fft),
         foam_enabled=foam,
     )
     ours = bpy.context.view_layer.objects.active
@@ -115,11 +133,19 @@ def _time_frames(scene, obj, others, start, count, warmup=2):
 
 
 def _profile(scene, ours, theirs, start, count):
-    """cProfile of our frame_set over `count` frames: where the time goes (ms per frame)."""
+    """cProfile of our frame_set over `count` frames: where the time goes (ms per frame). The
+    profiler sees one thread: the evaluator's transforms and assembly run on the calling thread
+    here (its two-thread split off), so the parts add up; the profiled frame is slower."""
+    from ocean_gerstner.blender import runtime
+
     for o in theirs:
         o.hide_viewport = True
     ours.hide_viewport = False
     scene.frame_set(start)
+    exact = runtime.of(ours.data).prepared.exact
+    threaded = exact._threaded if exact is not None else None
+    if exact is not None:
+        exact._threaded = False
     profiler = cProfile.Profile()
     t0 = time.perf_counter()
     profiler.enable()
@@ -127,6 +153,8 @@ def _profile(scene, ours, theirs, start, count):
         scene.frame_set(f)
     profiler.disable()
     wall = time.perf_counter() - t0
+    if exact is not None:
+        exact._threaded = threaded
     stats = pstats.Stats(profiler).stats
 
     def cum(path_end, name):
@@ -140,18 +168,25 @@ def _profile(scene, ours, theirs, start, count):
             / count
         )
 
+    spectrum = cum("core/lattice.py", "spectrum")
+    x_pass, y_pass = cum("core/lattice.py", "_x_pass"), cum("core/lattice.py", "_y_pass")
+    assemble = cum("core/lattice.py", "_assemble") + cum("core/lattice.py", "_displacement")
     parts = {
         "frame_set (profiled)": 1e3 * wall / count,
         "handlers (Python)": cum("blender/updater.py", "on_frame_change")
         + cum("blender/updater.py", "on_depsgraph_update"),
         "  on_depsgraph_update": cum("blender/updater.py", "on_depsgraph_update"),
-        "  FFTOcean.evaluate": cum("core/fft_ocean.py", "evaluate"),
-        "    spectrum (cos/sin)": cum("core/fft_ocean.py", "_spectrum_t")
-        or cum("core/fft_ocean.py", "spectrum"),
-        "    transforms": cum("core/fft_ocean.py", "spectral_fields")
-        - (cum("core/fft_ocean.py", "_spectrum_t") or cum("core/fft_ocean.py", "spectrum")),
-        "    normals (unit_vectors)": cum("core/fft_ocean.py", "unit_vectors"),
-        "  GridSampler gathers": cum("core/sampling.py", "__call__"),
+        "  FFTModel.evaluate": cum("core/models.py", "evaluate"),
+        "    spectrum h̃(k, t)": spectrum,
+        "    transforms along kx (with the multipliers)": x_pass,
+        "    transforms along ky (and the cast to the mesh)": y_pass,
+        "    displacement, Jacobian, normals": assemble,
+        "    rest of GridEvaluator.evaluate": cum("core/lattice.py", "evaluate")
+        - spectrum
+        - x_pass
+        - y_pass
+        - assemble,
+        "  tile sampling (meshes off any lattice)": cum("core/sampling.py", "__call__"),
         "  FoamHistory (foam.py)": cum("core/foam.py", "__call__"),
         "  mesh.write (foreach_set + update)": cum("blender/mesh.py", "write"),
         "  settings → engine inputs (translate)": cum("translate.py", "engine_detail"),
@@ -170,24 +205,32 @@ def _bare_fft_ms(n, count=8):
     )
 
 
-def _core_frame_ms(n, foam):
-    from ocean_gerstner.core import FFTOcean
+def _core_frame_ms(vertices, fft, foam):
+    """The core's part of one frame, alone: FFTModel.evaluate on the mesh's rest points."""
+    from ocean_gerstner.core import models
 
-    ocean = FFTOcean(sea(resolution=n))
-    fields = ("displacement", "normal", "jacobian") if foam else ("displacement", "normal")
-    return median_ms(
-        lambda i: ocean.evaluate(i / 24.0, fields, np.float32),
-        repeats=max(5, min(30, int(4e6 / n**2))),
+    axis = np.linspace(-0.5 * TILE, 0.5 * TILE, vertices)
+    x, y = np.meshgrid(axis, axis, indexing="ij")
+    points = np.stack([x.ravel(), y.ravel()], axis=1)
+    detail = models.FFTModel.choose_detail(sea(resolution=fft), TILE / (vertices - 1), 64)
+    model = models.FFTModel(detail, 0.6)
+    prepared = model.prepare(points)
+    history = model.foam_history(prepared, 0.87, 2.0) if foam else None
+    ms = median_ms(
+        lambda i: model.evaluate(prepared, 1000.0 + i / 24.0, history, tile=False),
+        repeats=max(5, min(30, int(4e6 / vertices**2))),
     )
+    lattice = prepared.exact.lattice[0] if prepared.exact is not None else None
+    return ms, detail.params.resolution, lattice
 
 
 def run(log=print, quick=False):
     _register()
     rows, profiles = [], []
-    for n, resolutions in SIZES.items():
+    for vertices, fft, resolutions in CASES:
         for label, foam in FIELD_SETS.items():
-            scene, ours, theirs = _scene(n, resolutions, foam)
-            blocks, per_block = (2, 2) if quick else FRAMES[n]
+            scene, ours, theirs = _scene(vertices, fft, resolutions, foam)
+            blocks, per_block = (2, 2) if quick else FRAMES[vertices]
             samples = {"ours": []} | {r: [] for r in resolutions}
             grids = {}
             frame = 2
@@ -202,11 +245,15 @@ def run(log=print, quick=False):
                     if key not in grids:
                         grids[key] = _grid_side(obj) - 1
             prof = _profile(scene, ours, theirs.values(), frame + 1, 3 if quick else 6)
-            bare = _bare_fft_ms(n)
-            core = _core_frame_ms(n, foam)
+            core, tile, lattice = _core_frame_ms(vertices, fft, foam)
+            bare = _bare_fft_ms(lattice or tile)
             ours_ms = 1e3 * float(np.median(samples["ours"]))
             row = {
-                "n": n,
+                "n": fft,
+                "vertices": vertices,
+                "case": case_label(vertices, fft),
+                "tile_resolution": tile,
+                "lattice": lattice,
                 "fields": label,
                 "ours_ms": ours_ms,
                 "ours_mean_ms": 1e3 * float(np.mean(samples["ours"])),
@@ -219,9 +266,10 @@ def run(log=print, quick=False):
                 theirs_ms = 1e3 * float(np.median(samples[r]))
                 row["theirs"][r] = {"ms": theirs_ms, "grid": grids[r], "ratio": theirs_ms / ours_ms}
             rows.append(row)
-            profiles.append({"n": n, "fields": label, "parts": prof})
+            profiles.append({"n": fft, "case": row["case"], "fields": label, "parts": prof})
             theirs_text = ", ".join(
-                f"r={r} ({v['grid']}²) {v['ms']:.1f} ms" for r, v in row["theirs"].items()
+                f"r={r} ({v['grid']}²) {v['ms']:.2f} ms ({v['ratio']:.2f}×)"
+                for r, v in row["theirs"].items()
             )
-            log(f"  {n}² {label}: ours {ours_ms:.1f} ms, modifier {theirs_text}")
+            log(f"  {row['case']} {label}: ours {ours_ms:.2f} ms, modifier {theirs_text}")
     return rows, profiles

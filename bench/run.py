@@ -133,20 +133,28 @@ def write_results(ctx, path):
         "Same scene, same tile (200 m) and grid cells, JONSWAP 10 m/s, choppiness 1, normals on;"
         " foam on in the second set (ours: persistent foam from the Jacobian; theirs: "
         '`use_foam`). Ours: `bpy.ops.ocean_gerstner.add(model="FFT", preset="moderate_sea", '
-        "size=200, tile_size=200, vertex_resolution=N+1, resolution=str(N), foam_enabled=…)` "
-        "(vertices on the FFT nodes). Theirs: an OCEAN modifier in GENERATE mode, "
-        "`resolution = viewport_resolution = r` (grid r² cells per side), `time` keyed linearly "
-        "to frame/24. Consecutive frames, medians over alternating blocks; the hidden one of the "
-        "two is not evaluated.",
+        "size=200, tile_size=200, vertex_resolution=V, resolution=str(N), foam_enabled=…)`: "
+        "V = N + 1 puts the vertices on the FFT nodes (rows “N²”); the rows “V vertices, FFT N "
+        "typed” are vertex counts a user types with the FFT left at 256 (the engine takes the "
+        "largest fast FFT size the mesh can show, and evaluates the tile's Fourier sum at the "
+        "vertices exactly, on a V − 1 point lattice). Theirs: an OCEAN modifier in GENERATE "
+        "mode, `resolution = viewport_resolution = r` (grid r² cells per side), `time` keyed "
+        "linearly to frame/24. Consecutive frames, medians over alternating blocks; the hidden one"
+        " of the two is not evaluated.",
         "",
-        "| grid | fields | ours (ms) | modifier (ms) | modifier / ours | ours: core evaluate "
-        "alone (ms) | bare stacked irfft2 ×8 (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| case (ours: cells, FFT tile, lattice) | modifier | fields | ours (ms) | modifier (ms) |"
+        " modifier / ours | ours: FFTModel.evaluate alone (ms) | bare stacked irfft2 ×8 at the "
+        "lattice size (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in ctx["blender"][0]:
+        case = row.get("case", f"{row['n']}²")
+        where = f"{row['ours_grid']}² cells, tile {row.get('tile_resolution', row['n'])}²"
+        if row.get("lattice"):
+            where += f", lattice {row['lattice']}²"
         for r, v in row["theirs"].items():
             lines.append(
-                f"| {row['ours_grid']}² (modifier r={r}: {v['grid']}²) | {row['fields']} | "
+                f"| {case} ({where}) | r={r}: {v['grid']}² | {row['fields']} | "
                 f"{row['ours_ms']:.2f} | {v['ms']:.2f} | **{v['ratio']:.2f}×** | "
                 f"{row['core_frame_ms']:.2f} | {row['bare_irfft2x8_ms']:.2f} |"
             )
@@ -156,39 +164,43 @@ def write_results(ctx, path):
         for row in ctx["blender"][0]
     ]
     missed = [
-        f"{row['ours_grid']}² {row['fields']} ({ratio:.2f}×)"
+        f"{row.get('case', row['n'])} {row['fields']} ({ratio:.2f}×)"
         for row, ratio in verdicts
-        if ratio < 2.0
+        if ratio < 3.0
     ]
     lines += [
         "",
-        "Target ours ≥ 2× faster with the same fields: "
+        "Target ours ≥ 3× faster with the same fields: "
         + (
-            f"**missed** at {', '.join(missed)}; met at every other size and field set."
+            f"**missed** at {', '.join(missed)}; met at every other case and field set."
             if missed
-            else "**met** at every size and field set."
+            else "**met** at every case and field set."
         )
-        + " (512²: against r = 22, the smaller grid.)",
+        + " (Against the modifier grid with the fewest cells where two are listed.)",
         "",
         "The modifier has no 512² grid: r = 22 (484², fewer cells than ours, the conservative "
-        "ratio) and r = 23 (529²) bracket it. Means of our frames (the foam lattice adds one "
-        "Jacobian-only evaluation every 12 frames): "
+        "ratio) and r = 23 (529²) bracket it; for 200 vertices r = 14 (196²) has fewer. Means of "
+        "our frames (the foam lattice adds one Jacobian-only evaluation every 12 frames): "
         + ", ".join(
-            f"{r['ours_grid']}² {r['fields']}: {r['ours_mean_ms']:.2f} ms"
+            f"{r.get('case', r['n'])} {r['fields']}: {r['ours_mean_ms']:.2f} ms"
             for r in ctx["blender"][0]
         )
         + ".",
         "",
-        "“bare stacked irfft2 ×8” is numpy's `irfft2` of the 8 half-spectra a choppy frame with "
-        "normals needs (h, Dx, Dy, ∂h/∂x, ∂h/∂y, ∂Dx/∂x, ∂Dy/∂y, ∂Dx/∂y), the same count, same "
-        "run: the transform cost of the straightforward approach.",
+        "“bare stacked irfft2 ×8” is numpy's `irfft2` of 8 half-spectra (h, Dx, Dy, ∂h/∂x, "
+        "∂h/∂y, ∂Dx/∂x, ∂Dy/∂y, ∂Dx/∂y) at the size our frame transforms, same run: the "
+        "transform cost of the straightforward approach.",
         "",
         "### Where our frame goes (cProfile, ms per frame)",
         "",
     ]
     profiles = ctx["blender"][1]
     names = list(profiles[0]["parts"])
-    lines.append("| part | " + " | ".join(f"{p['n']}² {p['fields']}" for p in profiles) + " |")
+    lines.append(
+        "| part | "
+        + " | ".join(f"{p.get('case', str(p['n']) + '²')} {p['fields']}" for p in profiles)
+        + " |"
+    )
     lines.append("| --- |" + " --- |" * len(profiles))
     for name in names:
         cells = " | ".join(f"{p['parts'][name]:.2f}" for p in profiles)
@@ -197,8 +209,9 @@ def write_results(ctx, path):
         )
     lines += [
         "",
-        "cProfile adds its own overhead (the profiled frame is slower than the timed one); read "
-        "the rows as shares. “transforms” = spectral_fields minus the spectrum.",
+        "cProfile adds its own overhead (the profiled frame is slower than the timed one) and "
+        "sees one thread, so the evaluator's two-thread split is off while profiling: read the "
+        "rows as shares.",
         "",
         "## 2. Core speed-up of this issue (same run, interleaved)",
         "",
@@ -305,7 +318,8 @@ def write_results(ctx, path):
             "",
             f"`bench/baseline.py`: the add-on of {rev} (`git archive`) and this tree, each in",
             "fresh processes alternating over rounds, the same operator call (FFT, moderate_sea,",
-            "200 m, vertices on the nodes), median `frame_set` over all rounds.",
+            "200 m; vertices on the nodes, and 256 vertices with FFT 256 typed), median",
+            "`frame_set` over all rounds.",
             "",
             baseline.table(ctx["baseline"], rev),
             "",

@@ -5,6 +5,12 @@ The digests were taken from the code before the model-interface refactor (issue 
 regression pin, not a statement of correctness (the other tests check values against physics and
 second methods). A change that is meant to alter the sea (a formula, a default) updates them in
 the same commit and says why.
+
+Re-pinned (issue 11, exact vertices): ("seed_report", "FFT") puts a 100 m mesh of 129 vertices on
+the default 200 m, 128² tile, so every other vertex lies between tile nodes. Those vertices used
+to get a bilinear blend of nodes and now get the tile's Fourier sum at their own position (exact
+to float32; up to 5 % of Hs in height and 0.14 in normal components from the blend). Every other
+pin sits on the tile's nodes and is unchanged, byte for byte.
 """
 
 import hashlib
@@ -29,7 +35,7 @@ PINNED = {
     ("north_atlantic_storm", "FFT"): "4f1ab8cf33b2a940",
     ("north_atlantic_storm", "GERSTNER"): "1eab987c919d95f5",
     ("north_atlantic_storm", "SEED_REPORT"): "f36a57cbea57188b",
-    ("seed_report", "FFT"): "ac9d48ea9d2a79b4",
+    ("seed_report", "FFT"): "a119f1985ea06577",
     ("seed_report", "GERSTNER"): "2a3e8fc19ff8dbaa",
     ("seed_report", "SEED_REPORT"): "e796ff7bfb771d04",
     ("shallow_lagoon", "FFT"): "0b347aa845742013",

@@ -181,7 +181,7 @@ def test_hidden_oceans_are_not_updated_for_what_hides_them(scene, tmp_path):
 def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_computed(
     scene, monkeypatch
 ):
-    from ocean_gerstner.core import models
+    from ocean_gerstner.core import lattice, models
 
     built, asked = [], []
 
@@ -190,11 +190,14 @@ def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_compu
             built.append(params)
             super().__init__(params, **kw)
 
-        def evaluate(self, t, fields=models.FIELDS, dtype=np.float64):
-            asked.append(tuple(fields))
-            return super().evaluate(t, fields, dtype)
+    real = lattice.GridEvaluator.evaluate
+
+    def evaluate(self, t, fields=("displacement", "normal"), **kw):
+        asked.append(tuple(fields))
+        return real(self, t, fields, **kw)
 
     monkeypatch.setattr(models, "FFTOcean", Counting)
+    monkeypatch.setattr(lattice.GridEvaluator, "evaluate", evaluate)
     obj = _add(
         preset="moderate_sea", vertex_resolution=16, add_camera=False, add_sky=False, add_sun=False
     )
@@ -203,7 +206,8 @@ def test_engines_are_built_once_per_parameter_set_and_only_consumed_fields_compu
     for frame in range(1, 6):
         scene.frame_set(frame)
     assert len(built) == 1  # h̃0 once, not per frame
-    assert all("jacobian" not in f for f in asked[-5:])  # no foam, no floor: no Jacobian
+    assert len(asked) >= 5  # every frame evaluated at the vertices...
+    assert all("jacobian" not in f for f in asked[-5:])  # ...no foam, no floor: no Jacobian
     s.wind_speed = 12.0
     scene.frame_set(6)
     assert len(built) == 2 and built[-1].wind_speed == 12.0

@@ -1,5 +1,6 @@
 """The Add Ocean operator and the frame updater, checked against the core evaluated directly."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -266,7 +267,14 @@ def test_undo_handler_rewrites_the_mesh_undo_restored(scene):
 def test_the_fft_tile_never_exceeds_what_the_mesh_can_show(scene):
     """40 vertices over 150 m (3.85 m apart) on a 200 m tile show 52 cells per tile: the
     engine takes 50 (52 = 4·13 is a slow FFT size; 50 = 2·5² is the largest even 2-3-5 size
-    below) instead of the preset's 128, so no wave shorter than two vertex spacings is made."""
+    below) instead of the preset's 128, so no wave shorter than two vertex spacings is made.
+    The vertices sit on no node of that tile: they get its Fourier sum at their own positions
+    (summed mode by mode here), not a blend of nodes."""
+    import fourier
+
+    from ocean_gerstner.core import FFTOcean
+    from ocean_gerstner.translate import ocean_params
+
     obj = _add(
         model="FFT",
         size=150.0,
@@ -281,9 +289,12 @@ def test_the_fft_tile_never_exceeds_what_the_mesh_can_show(scene):
     scene.frame_set(9)
     fps = scene.render.fps / scene.render.fps_base
     rest = _rest(150.0, 40)
-    want, _ = _core_expectation(s, rest, 9 / fps, resolution=50)
+    params = dataclasses.replace(ocean_params(s), resolution=50)
+    disp, normal, _ = fourier.fields(FFTOcean(params), rest, 9 / fps)
+    want = disp + np.c_[rest, np.zeros(len(rest))]
+    np.testing.assert_allclose(positions(obj), want, rtol=0, atol=3e-5)
+    np.testing.assert_allclose(attribute(obj, "ocean_normal", 3), normal, rtol=0, atol=2e-6)
     full, _ = _core_expectation(s, rest, 9 / fps, resolution=128)
-    np.testing.assert_allclose(positions(obj), want, rtol=0, atol=2e-4)
     assert np.abs(full - want).max() > 1e-2  # the short waves it left out are real
 
 

@@ -81,3 +81,18 @@ def test_persistent_foam_is_the_faded_maximum_over_the_lattice_window():
         got = hist(t)
         assert got.dtype == np.float32
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+
+
+def test_foam_into_a_kept_array_is_the_same_foam():
+    rng = np.random.default_rng(3)
+    base = rng.normal(size=300).astype(np.float32)
+
+    def jac(t):
+        return (0.6 + 0.8 * np.sin(base * 3.0 + 1.7 * t)).astype(np.float32)
+
+    fresh, kept = foam.FoamHistory(jac, decay_time=1.5), foam.FoamHistory(jac, decay_time=1.5)
+    out = np.empty(300, np.float32)
+    for t in np.arange(0, 6, 0.37):
+        got = kept(t, jac(t), out=out)
+        assert got is out
+        np.testing.assert_array_equal(got, fresh(t, jac(t)))

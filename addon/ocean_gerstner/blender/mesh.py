@@ -69,11 +69,13 @@ def ensure_grid(mesh, size, n):
 
 
 def write(mesh, positions, normals, foam):
-    """Write float32 positions (M, 3), normals (M, 3) and foam (M,) and tag the mesh."""
+    """Write float32 positions (M, 3), normals (M, 3) and foam (M,) (None: leave it as it is)
+    and tag the mesh. C-contiguous float32 input is passed as it is, without a copy."""
     attrs = mesh.attributes
     attrs["position"].data.foreach_set("vector", _f32(positions))
     attrs[NORMAL_ATTR].data.foreach_set("vector", _f32(normals))
-    attrs[FOAM_ATTR].data.foreach_set("value", _f32(foam))
+    if foam is not None:
+        attrs[FOAM_ATTR].data.foreach_set("value", _f32(foam))
     mesh.update()
 
 

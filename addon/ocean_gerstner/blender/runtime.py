@@ -21,6 +21,7 @@ class OceanRuntime:
         self.foam = None  # core.foam.FoamHistory, or None with foam off
         self.rest = None  # (M, 3) float32 rest positions
         self.no_foam = None  # (M,) float32 zeros, written when foam is off
+        self.foam_zeroed = False  # the mesh's foam attribute holds no_foam already
         self.written = None  # state of the last write
 
     def engine(self, model, detail, steepness):
@@ -44,6 +45,7 @@ class OceanRuntime:
         self.rest = np.zeros((len(rest_xy), 3), dtype=np.float32)
         self.rest[:, :2] = rest_xy
         self.no_foam = np.zeros(len(rest_xy), np.float32)
+        self.foam_zeroed = False
         self.prepared_key = key
 
 

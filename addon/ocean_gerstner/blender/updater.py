@@ -71,12 +71,20 @@ def _update(obj, scene, force):
     if grid_changed or state.prepared_key != prepared_key:
         state.prepare(prepared_key, engine, ocean_mesh.rest_xy(size, n), foam_cfg)
 
-    result = engine.evaluate(state.prepared, t, state.foam, jacobian=caustics)
+    result = engine.evaluate(
+        state.prepared, t, state.foam, jacobian=caustics, tile=caustics or foam_image
+    )
     if caustics:
         floor.update_caustics(obj, sun_dir, result, n)
-    # The displacement is a fresh float32 array: turn it into positions in place.
-    positions = np.add(result["displacement"], state.rest, out=result["displacement"])
-    foam = result["foam"] if result["foam"] is not None else state.no_foam
+    positions = result.get("position")
+    if positions is None:  # a fresh float32 displacement: turn it into positions in place
+        positions = np.add(result["displacement"], state.rest, out=result["displacement"])
+    foam = result["foam"]
+    if foam is None:  # no foam: zeros, written once per prepared mesh
+        foam = None if state.foam_zeroed else state.no_foam
+        state.foam_zeroed = True
+    else:
+        state.foam_zeroed = False
     ocean_mesh.write(data, positions, result["normal"], foam)
     if material.is_water_material(obj.active_material):
         osl.set_time(obj.active_material, t)

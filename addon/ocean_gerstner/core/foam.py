@@ -51,6 +51,7 @@ class FoamHistory:
         self._cache = {}
         self._cache_size = cache_size
         self._window_cache = {}
+        self._faded = None  # work array of __call__(out=...)
 
     def _lattice_coverage(self, index):
         c = self._cache.get(index)
@@ -77,12 +78,24 @@ class FoamHistory:
             self._window_cache[last] = m
         return m
 
-    def __call__(self, t, jacobian_now=None):
-        """Foam in [0, 1] at time t; pass J(t) if already computed to save one evaluation."""
+    def __call__(self, t, jacobian_now=None, out=None):
+        """Foam in [0, 1] at time t; pass J(t) if already computed to save one evaluation, and a
+        float32 array `out` of J's shape to receive it (else a fresh array is returned)."""
         j = self._jacobian_at(t) if jacobian_now is None else jacobian_now
-        foam = coverage(j, self.threshold, self.softness)
+        if out is None:
+            foam = coverage(j, self.threshold, self.softness)
+        else:  # coverage() step by step in `out`: no frame-sized temporaries
+            foam = np.subtract(np.float32(self.threshold), j, out=out)
+            np.divide(foam, np.float32(self.softness), out=foam)
+            np.clip(foam, 0.0, 1.0, out=foam)
         if self.decay_time <= 0:
             return foam
         last = math.floor(t / self.step)
-        faded = self._window_max(last) * math.exp(-(t - last * self.step) / self.decay_time)
-        return np.maximum(foam, faded, out=foam)
+        fade = math.exp(-(t - last * self.step) / self.decay_time)
+        window = self._window_max(last)
+        if out is None:
+            return np.maximum(foam, window * fade, out=foam)
+        faded = self._faded
+        if faded is None or faded.shape != window.shape or faded.dtype != window.dtype:
+            faded = self._faded = np.empty_like(window)
+        return np.maximum(foam, np.multiply(window, fade, out=faded), out=foam)

@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 
-from . import foam, lod
+from . import foam, lattice, lod
 from .fft_ocean import FFTOcean
 from .gerstner import WaveSet, point_table_bytes
 from .params import OceanParams
@@ -78,11 +78,13 @@ class WaveModel:
         """Persistent foam (core.foam.FoamHistory) for the prepared points."""
         raise NotImplementedError
 
-    def evaluate(self, prepared, t, foam_history=None, jacobian=False):
-        """Fields at time t (s) on the prepared points, float32: "displacement" (M, 3), unit
-        "normal" (M, 3), "foam" (M,) or None, "jacobian" (M,) when asked and the model has no
-        tile, and "tile": the tile-grid fields (with "jacobian" when asked, and "foam") for a
-        tiled model, else None."""
+    def evaluate(self, prepared, t, foam_history=None, jacobian=False, tile=True):
+        """Fields at time t (s) on the prepared points, float32: "displacement" (M, 3), or
+        "position" (M, 3) (rest point plus displacement) where the model adds the rest points
+        itself, unit "normal" (M, 3), "foam" (M,) or None, "jacobian" (M,) when asked, and
+        "tile": for a tiled model asked for it (tile=True), the fields on a grid over one tile
+        (with "jacobian" when asked, and "foam"), else None. The arrays may be the prepared
+        state's own buffers, valid until its next evaluation."""
         raise NotImplementedError
 
 
@@ -94,7 +96,7 @@ def _choose_detail(cls, params, spacing, wave_count, tolerance):
 class FFTModel(WaveModel):
     name = "FFT"
     label = "FFT"
-    description = "Tessendorf FFT tile sampled at the vertices, tiling across large planes"
+    description = "Tessendorf FFT tile, summed exactly at the vertices, tiling across large planes"
     settings = SPECTRUM_SETTINGS | {"choppiness", "tile_size", "resolution", "tolerance"}
     tiled = True
 
@@ -125,28 +127,101 @@ class FFTModel(WaveModel):
         return f"FFT {n}², {detail.params.tile_size / n:.3g} m cells{note}"
 
     def prepare(self, points_xy):
-        return GridSampler(points_xy, self.ocean.tile_size, self.ocean.resolution)
+        return _FFTPoints(self.ocean, points_xy)
 
     def foam_history(self, prepared, threshold, decay_time):
-        # Foam lives on the tile grid: the mesh gathers it like every other field.
-        def jacobian_at(s):
-            return self.ocean.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
+        # Foam is a function of J at the points themselves: the history keeps J there.
+        return foam.FoamHistory(prepared.jacobian, threshold=threshold, decay_time=decay_time)
 
-        return foam.FoamHistory(jacobian_at, threshold=threshold, decay_time=decay_time)
-
-    def evaluate(self, prepared, t, foam_history=None, jacobian=False):
+    def evaluate(self, prepared, t, foam_history=None, jacobian=False, tile=True):
         want_jacobian = jacobian or foam_history is not None
         fields = FIELDS + (("jacobian",) if want_jacobian else ())
+        if prepared.exact is not None:
+            out = prepared.exact.evaluate(t, fields, positions=True)
+        else:
+            grid = self.ocean.evaluate(t, fields=fields, dtype=np.float32)
+            out = {name: prepared.sampler(value) for name, value in grid.items()}
+            if not prepared.sampler.on_grid:  # bilinear blends of unit vectors are a little short
+                out["normal"] /= np.linalg.norm(out["normal"], axis=1, keepdims=True)
+            out["position"] = np.add(out.pop("displacement"), prepared.rest, out=prepared.rest_out)
+        if foam_history is None:
+            out["foam"] = None
+        else:
+            out["foam"] = foam_history(t, out["jacobian"], out=prepared.foam_out)
+        out["tile"] = self._tile(prepared, t, out, jacobian, foam_history) if tile else None
+        return out
+
+    def _tile(self, prepared, t, out, jacobian, foam_history):
+        """The fields on the tile's node grid ([a, b] at (a, b)·L/R): the mesh's own values
+        where its vertices cover the tile's nodes, else the tile evaluated (and its own foam)."""
+        exact = prepared.exact
+        if exact is not None:
+            n = self.ocean.resolution
+
+            def order(a):
+                return exact.tile_order(a, n)
+
+            pos = order(out["position"])
+            if pos is not None:
+                disp = order(exact.last_displacement())
+                grid = {"displacement": disp, "normal": order(out["normal"])}
+                if jacobian:
+                    grid["jacobian"] = order(out["jacobian"])
+                if out["foam"] is not None:
+                    grid["foam"] = order(out["foam"])
+                return grid
+        fields = FIELDS + (("jacobian",) if jacobian or foam_history is not None else ())
         grid = self.ocean.evaluate(t, fields=fields, dtype=np.float32)
         if foam_history is not None:
-            grid["foam"] = foam_history(t, grid["jacobian"])
-        # Only what the mesh shows is gathered onto it.
-        out = {name: prepared(grid[name]) for name in FIELDS + ("foam",) if name in grid}
-        if not prepared.on_grid:  # bilinear blends of unit vectors are a little short
-            out["normal"] /= np.linalg.norm(out["normal"], axis=1, keepdims=True)
-        out.setdefault("foam", None)
-        out["tile"] = grid
-        return out
+            grid["foam"] = prepared.tile_foam(self.ocean, foam_history)(t, grid["jacobian"])
+        return grid
+
+
+class _FFTPoints:
+    """FFTModel's state for fixed rest points: the tile's Fourier sum evaluated exactly at the
+    vertices of a regular grid (core.lattice), or for other points the tile sampled bilinearly."""
+
+    def __init__(self, ocean, points_xy):
+        pts = np.asarray(points_xy, dtype=np.float64)
+        self.rest = np.zeros((len(pts), 3), dtype=np.float32)
+        self.rest[:, :2] = pts
+        self.foam_out = np.empty(len(pts), dtype=np.float32)  # this frame's foam, reused
+        self.exact = None
+        grid = lattice.regular_grid(pts)
+        if grid is not None:
+            try:
+                self.exact = lattice.GridEvaluator(ocean, grid)
+            except ValueError:  # no lattice holds this grid: sample the tile
+                pass
+        self.sampler = None
+        if self.exact is None:
+            self.sampler = GridSampler(pts, ocean.tile_size, ocean.resolution)
+            self._ocean = ocean
+            self.rest_out = np.empty_like(self.rest)
+        self._tile_foam = None
+
+    @property
+    def on_grid(self):
+        return self.exact is not None or self.sampler.on_grid
+
+    def jacobian(self, t):
+        """J at the points at time t: a fresh float32 (M,) array."""
+        if self.exact is not None:
+            return self.exact.evaluate(t, ("jacobian",), reuse=False)["jacobian"]
+        j = self._ocean.evaluate(t, fields=("jacobian",), dtype=np.float32)["jacobian"]
+        return self.sampler(j)
+
+    def tile_foam(self, ocean, like):
+        """Persistent foam on the tile's own grid, with the settings of the history `like`."""
+        if self._tile_foam is None:
+
+            def jacobian_at(s):
+                return ocean.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
+
+            self._tile_foam = foam.FoamHistory(
+                jacobian_at, like.threshold, like.softness, like.decay_time
+            )
+        return self._tile_foam
 
 
 class _WaveSetModel(WaveModel):
@@ -172,7 +247,7 @@ class _WaveSetModel(WaveModel):
 
         return foam.FoamHistory(jacobian_at, threshold=threshold, decay_time=decay_time)
 
-    def evaluate(self, prepared, t, foam_history=None, jacobian=False):
+    def evaluate(self, prepared, t, foam_history=None, jacobian=False, tile=True):
         want_jacobian = jacobian or foam_history is not None
         fields = FIELDS + (("jacobian",) if want_jacobian else ())
         out = prepared.evaluate(t, fields=fields, dtype=np.float32)

@@ -1,0 +1,496 @@
+"""An FFT ocean evaluated straight at the vertices of a regular grid mesh: the tile's Fourier sum
+at each vertex, exactly (float64 round-off), with no interpolation between tile nodes.
+
+On an axis with vertex spacing s over a tile of side L, L/s = p/q in lowest terms puts the vertices
+on a p-point lattice of period q·L: vertex i is lattice point i mod p, and the tile's mode m (wave
+number 2πm/L) is the lattice's frequency m·q. One p-point inverse FFT per axis of the tile's modes,
+placed at those frequencies and shifted to the grid's first vertex (a factor e^{ik·x0} folded into
+the per-mesh tables), gives every vertex's value at once. For vertices on the tile's nodes (p = N,
+q = 1) that is the tile itself; for any other vertex count, the band-limited surface the tile's
+modes describe, where a bilinear blend of nodes would flatten crests and bend normals.
+
+Per frame it costs what the tile costs at FFT size p instead of N: the spectrum h̃(k, t) once, then
+⌈F/2⌉ complex transforms of p × p for F real fields (two real fields per complex transform), split
+over two threads on large grids. Sizes with only small prime factors are fastest, but pocketfft
+transforms any size. The outputs are written into buffers the evaluator keeps and reuses.
+"""
+
+import dataclasses
+import fractions
+import math
+
+import numpy as np
+
+from . import checks, phase
+from .fft_ocean import _THREADED_CELLS, _executor, unit_vectors
+
+FIELDS = ("displacement", "normal", "jacobian")
+MAX_LATTICE = 4096  # points per axis
+MAX_PERIODS = 64  # q: tiles per lattice period
+BYTES_PER_POINT = 6 * 16 + 16 + 8 + 16 + 2 * 4 * 16  # tables, spectrum, transforms in flight
+
+# Real fields Σ m(k)·h̃(k, t)·e^{ik·x}, two per complex transform (real and imaginary part). The
+# order makes the fields each output needs a prefix where it can: the Jacobian (foam) takes the
+# first two transforms, displacement and normals all four.
+_PAIRS_CHOPPY = (("dx_x", "dy_y"), ("dx_y", "h"), ("h_x", "h_y"), ("dx", "dy"))
+_PAIRS_FLAT = (("h_x", "h_y"), ("h", None))
+
+
+@dataclasses.dataclass(frozen=True)
+class Grid:
+    """Vertices [i, j] (index i·ny + j) at (x0 + i·sx, y0 + j·sy); `axes`, if given, holds the
+    vertices' own coordinates along x and along y (what positions are offset from)."""
+
+    origin: tuple
+    spacing: tuple
+    shape: tuple
+    axes: tuple = dataclasses.field(default=None, compare=False, repr=False)
+
+    @property
+    def count(self):
+        return self.shape[0] * self.shape[1]
+
+
+def regular_grid(points_xy, rtol=1e-9):
+    """The Grid the (M, 2) points form in row-major order (x along rows, y along columns, both
+    increasing, each axis at least 2 points), or None if they form none."""
+    pts = checks.points(points_xy)
+    m = len(pts)
+    if m < 4:
+        return None
+    tol = rtol * max(float(np.abs(pts).max()), 1e-300)
+    x, y = pts[:, 0], pts[:, 1]
+    change = np.flatnonzero(np.abs(x - x[0]) > tol)
+    ny = int(change[0]) if change.size else m
+    if ny < 2 or m % ny or m // ny < 2:
+        return None
+    nx = m // ny
+    xs, ys = x[::ny].copy(), y[:ny].copy()
+    sx, sy = (xs[-1] - xs[0]) / (nx - 1), (ys[-1] - ys[0]) / (ny - 1)
+    if not (sx > 0 and sy > 0):
+        return None
+    tol = rtol * max(float(np.abs(pts).max()), sx * (nx - 1), sy * (ny - 1))
+    ax = xs[0] + sx * np.arange(nx)
+    ay = ys[0] + sy * np.arange(ny)
+    if np.abs(x.reshape(nx, ny) - ax[:, None]).max() > tol:
+        return None
+    if np.abs(y.reshape(nx, ny) - ay[None, :]).max() > tol:
+        return None
+    return Grid((float(xs[0]), float(ys[0])), (float(sx), float(sy)), (nx, ny), (xs, ys))
+
+
+def lattice_size(tile_size, spacing, count, max_points=MAX_LATTICE):
+    """(p, q) with tile_size/spacing = p/q in lowest terms (to within 1e-9 of a spacing over the
+    `count` vertices of the axis), q ≤ MAX_PERIODS and p ≤ max_points; None if there is none."""
+    ratio = tile_size / spacing
+    f = fractions.Fraction(ratio).limit_denominator(MAX_PERIODS)
+    p, q = f.numerator, f.denominator
+    if p < 1 or p > max_points:
+        return None
+    if abs(q * tile_size / p / spacing - 1.0) * max(count - 1, 1) > 1e-9:
+        return None
+    return p, q
+
+
+class GridEvaluator:
+    """An FFTOcean's fields at the vertices of a regular Grid (see the module docstring); raises
+    ValueError when no lattice of at most MAX_LATTICE points per axis holds the grid with every
+    mode of the tile at its own lattice frequency (then sample the tile instead)."""
+
+    def __init__(self, ocean, grid, memory_budget=None):
+        self.grid = grid
+        self.tile_size = ocean.tile_size
+        nx, ny = grid.shape
+        n_tile = ocean.resolution
+        limit = [min(MAX_LATTICE, max(2 * (c - 1), 2 * n_tile, 64)) for c in (nx, ny)]
+        axes = [
+            lattice_size(ocean.tile_size, s, c, lim)
+            for s, c, lim in zip(grid.spacing, grid.shape, limit, strict=True)
+        ]
+        if None in axes:
+            raise ValueError(
+                f"no lattice of at most {MAX_LATTICE} points holds vertex spacings {grid.spacing} "
+                f"on a {ocean.tile_size} m tile"
+            )
+        (px, qx), (py, qy) = axes
+        self.lattice = (px, py)
+        self.periods = (qx, qy)
+        chop = float(ocean.params.choppiness)
+        self.choppiness = chop
+        self._pairs = _PAIRS_CHOPPY if chop else _PAIRS_FLAT
+        budget = memory_budget if memory_budget is not None else 4 * 2**30
+        need = px * py * (BYTES_PER_POINT + 16 * len(self._pairs))
+        if need > budget:
+            raise ValueError(
+                f"a {px}×{py} lattice needs about {need / 2**30:.2f} GiB, over the budget"
+            )
+        self._build_tables(ocean, grid, chop)
+        self._threaded = px * py >= _THREADED_CELLS and len(self._pairs) > 1
+        axes = grid.axes or tuple(
+            o + s * np.arange(c)
+            for o, s, c in zip(grid.origin, grid.spacing, grid.shape, strict=True)
+        )
+        self._rest = tuple(np.asarray(a, np.float32) for a in axes)
+        self._buffers = {}
+        self._last = None  # (fields buffer, where) of the last evaluate() with a displacement
+
+    # --- per-mesh tables ------------------------------------------------------------------------
+
+    def _build_tables(self, ocean, grid, chop):
+        px, py = self.lattice
+        qx, qy = self.periods
+        dk = 2.0 * math.pi / ocean.tile_size
+        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
+        a = h0 + h0_mirror_conj  # h̃(k, t) = a·cos ωt + b·sin ωt (see FFTOcean)
+        b = -1j * (h0 - h0_mirror_conj)
+        active = (a != 0) | (b != 0)
+        mx = np.rint(kx[active] / dk).astype(np.int64)
+        my = np.rint(ky[active] / dk).astype(np.int64)
+        a, b, om = a[active], b[active], omega[active]
+        # Each half-spectrum mode (my ≥ 0) at its lattice frequency, and for my > 0 its mirror −k
+        # with the conjugate coefficients: the full spectrum of a real field, laid out [ky, kx].
+        mirror = my > 0
+        bx = np.concatenate([(mx * qx) % px, (-mx[mirror] * qx) % px])
+        by = np.concatenate([(my * qy) % py, (-my[mirror] * qy) % py])
+        flat = by * px + bx
+        if np.unique(flat).size != flat.size:
+            raise ValueError(
+                f"the tile's modes do not fit a {px}×{py} lattice at distinct frequencies"
+            )
+        size = px * py
+        coef_a = np.zeros(size, np.complex128)
+        coef_a[flat] = np.concatenate([a, np.conj(a[mirror])])
+        coef_b = np.zeros(size, np.complex128)
+        coef_b[flat] = np.concatenate([b, np.conj(b[mirror])])
+        omega_all = np.zeros(size)
+        omega_all[flat] = np.concatenate([om, om[mirror]])
+        # Per frame only the rows ky ≤ py/2 are computed; the rest are their conjugate mirrors
+        # (every real field's lattice spectrum is Hermitian: Z[−b] = conj Z[b]).
+        half = py // 2 + 1
+        self._half = half
+        self._a = coef_a.reshape(py, px)[:half].copy()
+        self._b = coef_b.reshape(py, px)[:half].copy()
+        # ω depends on |k| alone: cos/sin of the distinct values only, gathered per bin.
+        self._omega_unique, index = np.unique(omega_all.reshape(py, px)[:half], return_inverse=True)
+        self._omega_index = index.reshape(half, px).astype(np.intp)
+        kxl = np.zeros(size)
+        kxl[flat] = np.concatenate([mx, -mx[mirror]]) * dk
+        kyl = np.zeros(size)
+        kyl[flat] = np.concatenate([my, -my[mirror]]) * dk
+        # The grid's first vertex is lattice point 0: shift by e^{ik·x0} (x0 reduced mod L, exact).
+        x0, y0 = (float(np.remainder(o, ocean.tile_size)) for o in grid.origin)
+        shift = np.exp(1j * (kxl * x0 + kyl * y0))
+        k = np.hypot(kxl, kyl)
+        inv_k = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0)
+        multipliers = {
+            "h": np.ones(size),
+            "dx": 1j * chop * kxl * inv_k,
+            "dy": 1j * chop * kyl * inv_k,
+            "h_x": 1j * kxl,
+            "h_y": 1j * kyl,
+            # λ stays out of the derivatives: the Jacobian takes it in float32, as FFTOcean does.
+            "dx_x": -kxl * kxl * inv_k,
+            "dy_y": -kyl * kyl * inv_k,
+            "dx_y": -kxl * kyl * inv_k,
+        }
+        stack = np.empty((len(self._pairs), py, px), np.complex128)
+        for i, (re, im) in enumerate(self._pairs):
+            m = multipliers[re] + (0 if im is None else 1j * multipliers[im])
+            stack[i] = (m * shift).reshape(py, px)
+        self._stack = stack
+        self._where = {}
+        for i, pair in enumerate(self._pairs):
+            for part, name in enumerate(pair):
+                if name is not None:
+                    self._where[name] = (i, part)
+
+    # --- per frame -------------------------------------------------------------------------------
+
+    def spectrum(self, t, out=None):
+        """h̃(k, t) at the lattice frequencies, (py, px) [ky, kx]; phases wrapped in float64."""
+        px, py = self.lattice
+        h = self._half
+        theta = phase.wrapped(self._omega_unique * t)
+        if out is None:
+            out = np.empty((py, px), np.complex128)
+            gathered, term = np.empty((h, px)), np.empty((h, px), np.complex128)
+        else:
+            gathered, term = self._work("gathered", (h, px)), self._work("term", (h, px), True)
+        s = np.multiply(self._a, np.take(np.cos(theta), self._omega_index, out=gathered), out[:h])
+        s += np.multiply(self._b, np.take(np.sin(theta), self._omega_index, out=gathered), term)
+        # Row py − r (r = 1 … py − h) holds conj(row r) with kx reversed modulo px.
+        rows = slice(py - h, 0, -1)
+        np.conjugate(s[rows, :1], out=out[h:, :1])
+        np.conjugate(s[rows, :0:-1], out=out[h:, 1:])
+        return out
+
+    def _work(self, name, shape, complex_=False):
+        """A float64 (or complex128) work array kept between frames."""
+        buf = self._buffers.get(name)
+        if buf is None:
+            buf = self._buffers[name] = np.empty(shape, np.complex128 if complex_ else np.float64)
+        return buf
+
+    def _x_pass(self, spectrum, chunk):
+        """The chunk's pairs transformed along kx: (len(chunk), py, px) [ky, x]."""
+        lo, hi = chunk[0], chunk[-1] + 1
+        m = self._stack[lo:hi] if hi - lo == len(chunk) else self._stack[chunk]
+        # A kept buffer: a fresh 4 MB product per frame next to the transform's own output makes
+        # the allocator hand pages back and fault them in again (about 1 ms at 256²).
+        key = ("product", tuple(chunk))
+        z = self._buffers.get(key)
+        if z is None:
+            z = self._buffers[key] = np.empty(m.shape, np.complex128)
+        np.multiply(m, spectrum, out=z)
+        return np.fft.ifft(z, axis=-1, norm="forward")
+
+    def _y_pass(self, partial, rows, out):
+        """Finish the transform along ky for lattice rows `rows` (x) of every pair and write them,
+        cast to out's type, into `out` (P, nx, ny) at each vertex row on those lattice rows."""
+        px, py = self.lattice
+        nx, ny = out.shape[1:]
+        ry = min(ny, py)
+        first = 0
+        for z in partial:
+            # numpy transposes into a C-ordered buffer for this pass: its result, transposed, is
+            # C-ordered [x, y].
+            z = np.fft.ifft(z[:, :, rows], axis=-2, norm="forward").transpose(0, 2, 1)
+            dst = out[first : first + len(z)]
+            for lo, hi in _row_runs(rows, px, nx):
+                dst[:, lo:hi, :ry] = z[:, : hi - lo, :ry]
+                for c in range(ry, ny, ry):
+                    c_hi = min(c + ry, ny)
+                    dst[:, lo:hi, c:c_hi] = dst[:, lo:hi, : c_hi - c]
+            first += len(z)
+
+    def _fields_buffer(self, names, ctype, reuse):
+        """(pair indices, {name: (slot, part)}, (P, nx, ny) complex buffer) for `names`."""
+        pairs = sorted({self._where[n][0] for n in names})
+        slots = {p: i for i, p in enumerate(pairs)}
+        where = {n: (slots[self._where[n][0]], self._where[n][1]) for n in names}
+        key = ("fields", tuple(pairs), ctype)
+        buf = self._buffers.get(key) if reuse else None
+        if buf is None:
+            buf = np.empty((len(pairs),) + self.grid.shape, ctype)
+            if reuse:
+                self._buffers[key] = buf
+        return pairs, where, buf
+
+    def _run(self, t, pairs, buf, finish=None):
+        """Transform `pairs` into `buf` (P, nx, ny) at the grid's vertices; `finish(rows)` then
+        runs on each slice of vertex rows once filled, in the thread that filled it. With two
+        threads: the kx passes split by pairs, then the ky passes (and finish) by rows."""
+        if not pairs:
+            return
+        spectrum = self.spectrum(t, out=self._work("spectrum", self.lattice[::-1], True))
+        nx = self.grid.shape[0]
+        px = self.lattice[0]
+        rx = min(nx, px)
+        # The ky passes go by blocks of about 1 MB: no transient is then large enough to make the
+        # allocator return its pages to the system (and fault them in again) every frame.
+        step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]))
+
+        def rows_done(partial, rows):
+            for lo in range(rows.start, rows.stop, step):
+                self._y_pass(partial, slice(lo, min(lo + step, rows.stop)), buf)
+            if finish is not None:
+                runs = _row_runs(rows, px, nx)
+                finish(slice(*runs[0]), None)
+                for lo, hi in runs[1:]:  # the same lattice rows again, one period on
+                    finish(slice(lo, hi), slice(rows.start, rows.start + hi - lo))
+
+        if not (self._threaded and len(pairs) > 1):
+            rows_done([self._x_pass(spectrum, pairs)], slice(0, rx))
+            return
+        # Both halves run on the pool's two threads, the caller waits: large transients (the
+        # transforms' outputs) allocated on Blender's main thread are paged in anew each frame.
+        pool = _executor()
+        half = (len(pairs) + 1) // 2
+        partial = list(pool.map(self._x_pass, (spectrum, spectrum), (pairs[:half], pairs[half:])))
+        split = (rx + 1) // 2
+        for _ in pool.map(rows_done, (partial, partial), (slice(0, split), slice(split, rx))):
+            pass
+
+    def spectral_fields(self, t, names, dtype=np.float64):
+        """{name: (nx, ny) real field at the grid's vertices} for the named spectral fields ("h",
+        "dx", "dy", "h_x", "h_y", "dx_x", "dy_y", "dx_y" as in FFTOcean, the D terms here scaled
+        by λ), fresh arrays."""
+        ctype = np.complex64 if np.dtype(dtype) == np.float32 else np.complex128
+        pairs, where, buf = self._fields_buffer(list(names), ctype, reuse=False)
+        self._run(checks.time(t), pairs, buf)
+        return {n: (buf[i].imag if part else buf[i].real).copy() for n, (i, part) in where.items()}
+
+    def _buffer(self, name, shape, reuse=True):
+        if not reuse:
+            return np.empty(shape, np.float32)
+        buf = self._buffers.get(name)
+        if buf is None:
+            buf = self._buffers[name] = np.empty(shape, np.float32)
+        return buf
+
+    def evaluate(self, t, fields=("displacement", "normal"), positions=False, reuse=True):
+        """float32 fields at the grid's vertices (vertex order) at time t: "displacement" (M, 3)
+        metres ("position", the rest point plus displacement, instead with positions=True),
+        "normal" (M, 3) unit normals of the displaced surface, "jacobian" (M,). With reuse=True
+        the arrays are the evaluator's own buffers, overwritten by the next call."""
+        fields = checks.fields(fields, FIELDS)
+        t = checks.time(t)
+        chop = self.choppiness
+        want = {f: f in fields for f in FIELDS}
+        names = []
+        if want["displacement"]:
+            names += ["h", "dx", "dy"] if chop else ["h"]
+        if want["normal"]:
+            names += ["h_x", "h_y"]
+        if chop and (want["normal"] or want["jacobian"]):
+            names += ["dx_x", "dy_y", "dx_y"]
+        nx, ny = self.grid.shape
+        disp_key = "position" if positions else "displacement"
+        out = {}
+        if want["displacement"]:
+            out[disp_key] = self._buffer(disp_key, (nx, ny, 3), reuse)
+        if want["normal"]:
+            out["normal"] = self._buffer("normal", (nx, ny, 3), reuse)
+        if want["jacobian"] or want["normal"]:
+            # The Jacobian is the normal's z component before normalisation: one buffer.
+            out["jacobian"] = self._buffer("jacobian", (nx, ny), reuse or not want["jacobian"])
+        work = [self._buffer(f"work{i}", (nx, ny)) for i in range(5)]
+        pairs, where, buf = self._fields_buffer(names, np.complex64, reuse=True)
+        rest_x, rest_y = self._rest[0][:, None], self._rest[1][None, :]
+
+        def fields_of(rows, names):
+            return {n: buf[i, rows].imag if part else buf[i, rows].real for n, (i, part) in names}
+
+        disp_where = [(n, where[n]) for n in ("h", "dx", "dy") if n in where]
+
+        def finish(rows, same_as):
+            if same_as is None:
+                dst = {k: v[rows] for k, v in out.items()}
+                work_rows = [w[rows] for w in work]
+                f = fields_of(rows, where.items())
+                _assemble(f, dst, work_rows, chop, rest_x[rows], rest_y, positions)
+                return
+            # One lattice period on: the same fields again, at rest points a period apart.
+            for name, value in out.items():
+                if name != disp_key:
+                    value[rows] = value[same_as]
+            if disp_key in out:
+                f = fields_of(rows, disp_where)
+                _displacement(f, out[disp_key][rows], chop, positions, rest_x[rows], rest_y)
+
+        self._run(t, pairs, buf, finish)
+        if want["displacement"]:
+            self._last = (buf, where)
+        result = {}
+        for name, value in out.items():
+            if name != "jacobian" or want["jacobian"]:
+                result[name] = value.reshape((nx * ny,) + value.shape[2:])
+        return result
+
+    def last_displacement(self):
+        """The displacement (M, 3) float32 of the last evaluate() that computed one (positions or
+        not): a fresh array, without the rest points' float32 round trip."""
+        buf, where = self._last
+        nx, ny = self.grid.shape
+        f = {n: buf[i].imag if part else buf[i].real for n, (i, part) in where.items()}
+        disp = np.empty((nx, ny, 3), np.float32)
+        _displacement(f, disp, self.choppiness, False, None, None)
+        return disp.reshape(nx * ny, 3)
+
+    def tile_order(self, mesh_array, resolution):
+        """A vertex-order (M, ...) array as the tile's resolution × resolution node grid ([a, b]
+        at (a, b)·L/resolution), or None unless every such node is a vertex of the grid's first
+        lattice period (the grid covers a whole tile and its vertices include the nodes)."""
+        nx, ny = self.grid.shape
+        if self.periods != (1, 1):
+            return None
+        index = []
+        for origin, spacing, p, n in zip(
+            self.grid.origin, self.grid.spacing, self.lattice, self.grid.shape, strict=True
+        ):
+            o = origin / spacing
+            if p % resolution or n < p or abs(o - round(o)) > 1e-6:
+                return None
+            index.append((np.arange(resolution) * (p // resolution) - round(o)) % p)
+        a = mesh_array.reshape((nx, ny) + mesh_array.shape[1:])
+        return a[index[0]][:, index[1]]
+
+
+def _row_runs(rows, period, count):
+    """[(lo, hi)]: the vertex rows lo..hi−1 on the lattice rows `rows` (a slice within one
+    period), once per period within `count` rows; the first is `rows` itself."""
+    runs = []
+    for base in range(0, count, period):
+        lo, hi = base + rows.start, min(base + rows.stop, count)
+        if lo < hi:
+            runs.append((lo, hi))
+    return runs
+
+
+_TINY = float(np.finfo(np.float32).tiny)
+
+
+def _displacement(f, pos, chop, positions, rest_x, rest_y):
+    """Displacement (or rest point + displacement) of some vertex rows into pos (rows, ny, 3)."""
+    if chop and positions:
+        np.add(f["dx"], rest_x, out=pos[..., 0])
+        np.add(f["dy"], rest_y, out=pos[..., 1])
+    elif chop:
+        pos[..., 0], pos[..., 1] = f["dx"], f["dy"]
+    elif positions:
+        pos[..., 0], pos[..., 1] = rest_x, rest_y
+    else:
+        pos[..., :2] = 0.0
+    pos[..., 2] = f["h"]
+
+
+def _assemble(f, out, work, chop, rest_x, rest_y, positions):
+    """The output fields of some vertex rows from their spectral fields (float32 arrays)."""
+    pos = out.get("position" if positions else "displacement")
+    if pos is not None:
+        _displacement(f, pos, chop, positions, rest_x, rest_y)
+    jac = out.get("jacobian")
+    if jac is None:
+        return
+    w0, w1, w2, w3, w4 = work
+    if chop:
+        if chop == 1.0:
+            jxx = np.add(f["dx_x"], 1.0, out=w0)
+            jyy = np.add(f["dy_y"], 1.0, out=w1)
+            jxy = f["dx_y"]
+        else:
+            lam = np.float32(chop)
+            jxx = np.multiply(f["dx_x"], lam, out=w0)
+            jxx += 1.0
+            jyy = np.multiply(f["dy_y"], lam, out=w1)
+            jyy += 1.0
+            jxy = np.multiply(f["dx_y"], lam, out=w4)
+        np.multiply(jxx, jyy, out=jac)
+        jac -= np.multiply(jxy, jxy, out=w2)
+    else:
+        jac[...] = 1.0
+    normal = out.get("normal")
+    if normal is None:
+        return
+    hx, hy = f["h_x"], f["h_y"]
+    # n = ∂r/∂x × ∂r/∂y with r = (x + λDx, y + λDy, h); its z component is J. Planar work
+    # arrays (contiguous), scaled into the interleaved output once.
+    if chop:
+        nx = np.multiply(jxy, hy, out=w2)
+        nx -= np.multiply(hx, jyy, out=w3)
+        ny = np.multiply(hx, jxy, out=w3)
+        ny -= np.multiply(jxx, hy, out=w1)  # jyy is no longer needed
+    else:
+        nx = np.negative(hx, out=w2)
+        ny = np.negative(hy, out=w3)
+    length = np.multiply(nx, nx, out=w0)  # jxx is no longer needed
+    length += np.square(ny, out=w1)
+    length += np.square(jac, out=w1)
+    np.sqrt(length, out=length)
+    if np.minimum.reduce(length, axis=None) < _TINY:  # a zero vector becomes +z
+        normal[...] = unit_vectors(nx, ny, jac, np.float32)
+        return
+    inverse = np.divide(1.0, length, out=length)
+    np.multiply(nx, inverse, out=normal[..., 0])
+    np.multiply(ny, inverse, out=normal[..., 1])
+    np.multiply(jac, inverse, out=normal[..., 2])
