@@ -142,7 +142,7 @@ def _profile(scene, ours, theirs, start, count):
         o.hide_viewport = True
     ours.hide_viewport = False
     scene.frame_set(start)
-    exact = runtime.of(ours.data).prepared.exact
+    exact = getattr(runtime.of(ours.data).prepared, "exact", None)  # None: an older tree
     threaded = exact._threaded if exact is not None else None
     if exact is not None:
         exact._threaded = False
@@ -216,11 +216,13 @@ def _core_frame_ms(vertices, fft, foam):
     model = models.FFTModel(detail, 0.6)
     prepared = model.prepare(points)
     history = model.foam_history(prepared, 0.87, 2.0) if foam else None
+    exact = getattr(prepared, "exact", None)  # an older tree (bench against a baseline) has none
+    kwargs = {"tile": False} if exact is not None else {}
     ms = median_ms(
-        lambda i: model.evaluate(prepared, 1000.0 + i / 24.0, history, tile=False),
+        lambda i: model.evaluate(prepared, 1000.0 + i / 24.0, history, **kwargs),
         repeats=max(5, min(30, int(4e6 / vertices**2))),
     )
-    lattice = prepared.exact.lattice[0] if prepared.exact is not None else None
+    lattice = exact.lattice[0] if exact is not None else None
     return ms, detail.params.resolution, lattice
 
 

@@ -27,6 +27,7 @@ from .fft_ocean import _THREADED_CELLS, _executor, unit_vectors
 FIELDS = ("displacement", "normal", "jacobian")
 MAX_LATTICE = 4096  # points per axis
 MAX_PERIODS = 64  # q: tiles per lattice period
+BLOCK_VERTICES = 1 << 15  # vertex rows are finished in blocks of at least this many vertices
 BYTES_PER_POINT = 6 * 16 + 16 + 8 + 16 + 2 * 4 * 16  # tables, spectrum, transforms in flight
 
 # Real fields Σ m(k)·h̃(k, t)·e^{ik·x}, two per complex transform (real and imaginary part). The
@@ -206,23 +207,42 @@ class GridEvaluator:
 
     # --- per frame -------------------------------------------------------------------------------
 
-    def spectrum(self, t, out=None):
-        """h̃(k, t) at the lattice frequencies, (py, px) [ky, kx]; phases wrapped in float64."""
+    def spectrum(self, t, out=None, split=False):
+        """h̃(k, t) at the lattice frequencies, (py, px) [ky, kx]; phases wrapped in float64.
+        With split=True its rows are computed on the two threads."""
         px, py = self.lattice
         h = self._half
         theta = phase.wrapped(self._omega_unique * t)
+        trig = np.cos(theta), np.sin(theta)
         if out is None:
             out = np.empty((py, px), np.complex128)
-            gathered, term = np.empty((h, px)), np.empty((h, px), np.complex128)
+            work = np.empty((h, px)), np.empty((h, px), np.complex128)
         else:
-            gathered, term = self._work("gathered", (h, px)), self._work("term", (h, px), True)
-        s = np.multiply(self._a, np.take(np.cos(theta), self._omega_index, out=gathered), out[:h])
-        s += np.multiply(self._b, np.take(np.sin(theta), self._omega_index, out=gathered), term)
-        # Row py − r (r = 1 … py − h) holds conj(row r) with kx reversed modulo px.
-        rows = slice(py - h, 0, -1)
-        np.conjugate(s[rows, :1], out=out[h:, :1])
-        np.conjugate(s[rows, :0:-1], out=out[h:, 1:])
+            work = self._work("gathered", (h, px)), self._work("term", (h, px), True)
+        if split:
+            mid = (h + 1) // 2
+            parts = ((0, mid), (mid, h))
+            for _ in _executor().map(lambda r: self._spectrum_rows(trig, r, out, work), parts):
+                pass
+        else:
+            self._spectrum_rows(trig, (0, h), out, work)
         return out
+
+    def _spectrum_rows(self, trig, rows, out, work):
+        """Rows lo..hi−1 of the half spectrum ky ≤ py/2 into `out`, and their mirror rows: row
+        py − r (r = 1 … py − h) holds conj(row r) with kx reversed modulo px."""
+        lo, hi = rows
+        py = self.lattice[1]
+        gathered, term = work[0][lo:hi], work[1][lo:hi]
+        index = self._omega_index[lo:hi]
+        s = np.multiply(self._a[lo:hi], np.take(trig[0], index, out=gathered), out=out[lo:hi])
+        s += np.multiply(self._b[lo:hi], np.take(trig[1], index, out=gathered), out=term)
+        a, b = max(lo, 1), min(hi, py - self._half + 1)
+        if a < b:
+            src = out[a:b][::-1]
+            dst = out[py - b + 1 : py - a + 1]
+            np.conjugate(src[:, :1], out=dst[:, :1])
+            np.conjugate(src[:, :0:-1], out=dst[:, 1:])
 
     def _work(self, name, shape, complex_=False):
         """A float64 (or complex128) work array kept between frames."""
@@ -282,24 +302,28 @@ class GridEvaluator:
         threads: the kx passes split by pairs, then the ky passes (and finish) by rows."""
         if not pairs:
             return
-        spectrum = self.spectrum(t, out=self._work("spectrum", self.lattice[::-1], True))
-        nx = self.grid.shape[0]
+        threaded = self._threaded and len(pairs) > 1
+        spectrum = self.spectrum(t, self._work("spectrum", self.lattice[::-1], True), threaded)
+        nx, ny = self.grid.shape
         px = self.lattice[0]
         rx = min(nx, px)
-        # The ky passes go by blocks of about 1 MB: no transient is then large enough to make the
-        # allocator return its pages to the system (and fault them in again) every frame.
-        step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]))
+        # The ky passes go by blocks of rows, each finished at once while its fields are still in
+        # cache: about 1 MB of transforms (no transient large enough to make the allocator hand
+        # its pages back and fault them in again every frame), at least 32k vertices (per-call
+        # overhead).
+        step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]), BLOCK_VERTICES // ny)
 
         def rows_done(partial, rows):
             for lo in range(rows.start, rows.stop, step):
-                self._y_pass(partial, slice(lo, min(lo + step, rows.stop)), buf)
-            if finish is not None:
-                runs = _row_runs(rows, px, nx)
-                finish(slice(*runs[0]), None)
-                for lo, hi in runs[1:]:  # the same lattice rows again, one period on
-                    finish(slice(lo, hi), slice(rows.start, rows.start + hi - lo))
+                block = slice(lo, min(lo + step, rows.stop))
+                self._y_pass(partial, block, buf)
+                if finish is not None:
+                    runs = _row_runs(block, px, nx)
+                    finish(slice(*runs[0]), None)
+                    for r_lo, r_hi in runs[1:]:  # the same lattice rows again, one period on
+                        finish(slice(r_lo, r_hi), slice(block.start, block.start + r_hi - r_lo))
 
-        if not (self._threaded and len(pairs) > 1):
+        if not threaded:
             rows_done([self._x_pass(spectrum, pairs)], slice(0, rx))
             return
         # Both halves run on the pool's two threads, the caller waits: large transients (the
