@@ -109,6 +109,23 @@ def test_two_threads_and_no_choppiness_give_the_same_exact_sum(chop):
         assert np.all(got["displacement"][:, :2] == 0) and np.all(got["jacobian"] == 1)
 
 
+def test_rectangular_grids_and_the_spectral_fields_alone():
+    # 41 × 43 vertices, 2.5 m and 3 m apart, offset from the origin: lattices 32 (q = 1) and 80
+    # (q = 3) per axis.
+    ocean = FFTOcean(_sea(24, tile=80.0))
+    xs, ys = 13.0 + 2.5 * np.arange(41), -7.0 + 3.0 * np.arange(43)
+    x, y = np.meshgrid(xs, ys, indexing="ij")
+    points = np.stack([x.ravel(), y.ravel()], axis=1)
+    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points))
+    assert ev.lattice == (32, 80) and ev.periods == (1, 3)
+    want = fourier.fields(ocean, points, T)
+    disp, normal, jac = _errors(ev.evaluate(T, ("displacement", "normal", "jacobian")), want)
+    assert disp < 2e-7 * _hs(ocean.params) and normal < 1e-6 and jac < 1e-6
+    f = ev.spectral_fields(T, ["h", "dx"])
+    np.testing.assert_allclose(f["h"].ravel(), want[0][:, 2], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f["dx"].ravel(), want[0][:, 0], rtol=0, atol=1e-12)
+
+
 def test_off_node_meshes_are_far_more_exact_than_sampling_the_tile():
     """256 vertices typed over a 200 m tile (FFT 250, the mesh's limit): the vertices sit half a
     cell off the tile's nodes. The tile sampled bilinearly (the previous per-frame path) against

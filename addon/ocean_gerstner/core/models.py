@@ -200,10 +200,6 @@ class _FFTPoints:
             self.rest_out = np.empty_like(self.rest)
         self._tile_foam = None
 
-    @property
-    def on_grid(self):
-        return self.exact is not None or self.sampler.on_grid
-
     def jacobian(self, t):
         """J at the points at time t: a fresh float32 (M,) array."""
         if self.exact is not None:
