@@ -11,8 +11,14 @@ modes describe, where a bilinear blend of nodes would flatten crests and bend no
 
 Per frame it costs what the tile costs at FFT size p instead of N: the spectrum h̃(k, t) once, then
 ⌈F/2⌉ complex transforms of p × p for F real fields (two real fields per complex transform), split
-over two threads on large grids. Sizes with only small prime factors are fastest, but pocketfft
-transforms any size. The outputs are written into buffers the evaluator keeps and reuses.
+over two threads on large grids, and the positions, Jacobian and normals assembled in float32
+straight into the mesh's vertex order (no gather). Sizes with only small prime factors are
+fastest; pocketfft transforms any size, a prime one (Bluestein) about four times slower per point.
+The outputs are written into buffers the evaluator keeps and reuses.
+
+Only the way the sums are evaluated differs from FFTOcean: its modes, phases wrapped in float64,
+the same float32 arithmetic for the Jacobian and normals. On the tile's nodes the mesh data are
+the same to the byte as FFTOcean's grid (tests/blender/test_checksums.py).
 """
 
 import dataclasses
@@ -207,9 +213,8 @@ class GridEvaluator:
 
     # --- per frame -------------------------------------------------------------------------------
 
-    def spectrum(self, t, out=None, split=False):
-        """h̃(k, t) at the lattice frequencies, (py, px) [ky, kx]; phases wrapped in float64.
-        With split=True its rows are computed on the two threads."""
+    def spectrum(self, t, out=None):
+        """h̃(k, t) at the lattice frequencies, (py, px) [ky, kx]; phases wrapped in float64."""
         px, py = self.lattice
         h = self._half
         theta = phase.wrapped(self._omega_unique * t)
@@ -219,13 +224,7 @@ class GridEvaluator:
             work = np.empty((h, px)), np.empty((h, px), np.complex128)
         else:
             work = self._work("gathered", (h, px)), self._work("term", (h, px), True)
-        if split:
-            mid = (h + 1) // 2
-            parts = ((0, mid), (mid, h))
-            for _ in _executor().map(lambda r: self._spectrum_rows(trig, r, out, work), parts):
-                pass
-        else:
-            self._spectrum_rows(trig, (0, h), out, work)
+        self._spectrum_rows(trig, (0, h), out, work)
         return out
 
     def _spectrum_rows(self, trig, rows, out, work):
@@ -297,43 +296,50 @@ class GridEvaluator:
         return pairs, where, buf
 
     def _run(self, t, pairs, buf, finish=None):
-        """Transform `pairs` into `buf` (P, nx, ny) at the grid's vertices; `finish(rows)` then
-        runs on each slice of vertex rows once filled, in the thread that filled it. With two
-        threads: the kx passes split by pairs, then the ky passes (and finish) by rows."""
+        """Transform `pairs` into `buf` (P, nx, ny) at the grid's vertices, then call
+        `finish(rows, same_as)` on blocks of vertex rows (`same_as`: the rows one lattice period
+        before, whose fields these repeat, or None). With two threads each transforms half the
+        pairs, then each finishes half the rows."""
         if not pairs:
             return
-        threaded = self._threaded and len(pairs) > 1
-        spectrum = self.spectrum(t, self._work("spectrum", self.lattice[::-1], True), threaded)
+        spectrum = self.spectrum(t, self._work("spectrum", self.lattice[::-1], True))
         nx, ny = self.grid.shape
         px = self.lattice[0]
         rx = min(nx, px)
-        # The ky passes go by blocks of rows, each finished at once while its fields are still in
-        # cache: about 1 MB of transforms (no transient large enough to make the allocator hand
-        # its pages back and fault them in again every frame), at least 32k vertices (per-call
-        # overhead).
-        step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]), BLOCK_VERTICES // ny)
+        # The ky passes go by blocks of about 1 MB of transforms: no transient is then large
+        # enough to make the allocator hand its pages back and fault them in again every frame.
+        # finish() goes by blocks of about 32k vertices: in cache, and few calls.
+        y_step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]))
+        f_step = max(1, BLOCK_VERTICES // ny)
 
-        def rows_done(partial, rows):
-            for lo in range(rows.start, rows.stop, step):
-                block = slice(lo, min(lo + step, rows.stop))
-                self._y_pass(partial, block, buf)
-                if finish is not None:
-                    runs = _row_runs(block, px, nx)
-                    finish(slice(*runs[0]), None)
-                    for r_lo, r_hi in runs[1:]:  # the same lattice rows again, one period on
-                        finish(slice(r_lo, r_hi), slice(block.start, block.start + r_hi - r_lo))
+        def transform(chunk, out):
+            partial = [self._x_pass(spectrum, chunk)]
+            for lo in range(0, rx, y_step):
+                self._y_pass(partial, slice(lo, min(lo + y_step, rx)), out)
 
-        if not threaded:
-            rows_done([self._x_pass(spectrum, pairs)], slice(0, rx))
+        def finish_rows(rows):
+            for lo in range(rows.start, rows.stop, f_step):
+                block = slice(lo, min(lo + f_step, rows.stop))
+                runs = _row_runs(block, px, nx)
+                finish(slice(*runs[0]), None)
+                for r_lo, r_hi in runs[1:]:  # the same lattice rows again, one period on
+                    finish(slice(r_lo, r_hi), slice(block.start, block.start + r_hi - r_lo))
+
+        if not (self._threaded and len(pairs) > 1):
+            transform(pairs, buf)
+            if finish is not None:
+                finish_rows(slice(0, rx))
             return
         # Both halves run on the pool's two threads, the caller waits: large transients (the
         # transforms' outputs) allocated on Blender's main thread are paged in anew each frame.
         pool = _executor()
         half = (len(pairs) + 1) // 2
-        partial = list(pool.map(self._x_pass, (spectrum, spectrum), (pairs[:half], pairs[half:])))
-        split = (rx + 1) // 2
-        for _ in pool.map(rows_done, (partial, partial), (slice(0, split), slice(split, rx))):
+        for _ in pool.map(transform, (pairs[:half], pairs[half:]), (buf[:half], buf[half:])):
             pass
+        if finish is not None:
+            split = (rx + 1) // 2
+            for _ in pool.map(finish_rows, (slice(0, split), slice(split, rx))):
+                pass
 
     def spectral_fields(self, t, names, dtype=np.float64):
         """{name: (nx, ny) real field at the grid's vertices} for the named spectral fields ("h",
