@@ -170,7 +170,7 @@ def _profile(scene, ours, theirs, start, count):
 
     spectrum = cum("core/lattice.py", "spectrum")
     x_pass, y_pass = cum("core/lattice.py", "_x_pass"), cum("core/lattice.py", "_y_pass")
-    assemble = cum("core/lattice.py", "_assemble") + cum("core/lattice.py", "_displacement")
+    assemble = cum("core/lattice.py", "finish")  # the evaluator's per-block assembly
     parts = {
         "frame_set (profiled)": 1e3 * wall / count,
         "handlers (Python)": cum("blender/updater.py", "on_frame_change")
