@@ -157,53 +157,68 @@ class GridEvaluator:
         # Each half-spectrum mode (my ≥ 0) at its lattice frequency, and for my > 0 its mirror −k
         # with the conjugate coefficients: the full spectrum of a real field, laid out [ky, kx].
         mirror = my > 0
-        bx = np.concatenate([(mx * qx) % px, (-mx[mirror] * qx) % px])
-        by = np.concatenate([(my * qy) % py, (-my[mirror] * qy) % py])
+        mxa, mya = np.concatenate([mx, -mx[mirror]]), np.concatenate([my, -my[mirror]])
+        bx, by = _bins(mxa, qx, px), _bins(mya, qy, py)
         flat = by * px + bx
-        if np.unique(flat).size != flat.size:
+        if np.bincount(flat, minlength=px * py).max() > 1:
             raise ValueError(
                 f"the tile's modes do not fit a {px}×{py} lattice at distinct frequencies"
             )
-        size = px * py
-        coef_a = np.zeros(size, np.complex128)
-        coef_a[flat] = np.concatenate([a, np.conj(a[mirror])])
-        coef_b = np.zeros(size, np.complex128)
-        coef_b[flat] = np.concatenate([b, np.conj(b[mirror])])
-        omega_all = np.zeros(size)
-        omega_all[flat] = np.concatenate([om, om[mirror]])
         # Per frame only the rows ky ≤ py/2 are computed; the rest are their conjugate mirrors
         # (every real field's lattice spectrum is Hermitian: Z[−b] = conj Z[b]).
         half = py // 2 + 1
         self._half = half
-        self._a = coef_a.reshape(py, px)[:half].copy()
-        self._b = coef_b.reshape(py, px)[:half].copy()
+        upper = np.flatnonzero(by < half)
+        index = flat[upper]
+        for name, coef in (("_a", a), ("_b", b)):
+            table = np.zeros((half, px), np.complex128)
+            table.reshape(-1)[index] = np.concatenate([coef, np.conj(coef[mirror])])[upper]
+            setattr(self, name, table)
         # ω depends on |k| alone: cos/sin of the distinct values only, gathered per bin.
-        self._omega_unique, index = np.unique(omega_all.reshape(py, px)[:half], return_inverse=True)
-        self._omega_index = index.reshape(half, px).astype(np.intp)
-        kxl = np.zeros(size)
-        kxl[flat] = np.concatenate([mx, -mx[mirror]]) * dk
-        kyl = np.zeros(size)
-        kyl[flat] = np.concatenate([my, -my[mirror]]) * dk
-        # The grid's first vertex is lattice point 0: shift by e^{ik·x0} (x0 reduced mod L, exact).
-        x0, y0 = (float(np.remainder(o, ocean.tile_size)) for o in grid.origin)
-        shift = np.exp(1j * (kxl * x0 + kyl * y0))
+        self._omega_unique, inverse = np.unique(
+            np.concatenate([om, om[mirror]])[upper], return_inverse=True
+        )
+        self._omega_index = np.zeros((half, px), np.intp)
+        self._omega_index.reshape(-1)[index] = inverse.ravel()
+        # A lattice frequency holds one wave number per axis: the multipliers are functions of
+        # (kx of the column, ky of the row), built by broadcasting, each real or imaginary.
+        kx_bin, ky_bin = np.zeros(px), np.zeros(py)
+        kx_bin[bx], ky_bin[by] = mxa * dk, mya * dk
+        kxl, kyl = kx_bin[None, :], ky_bin[:, None]
         k = np.hypot(kxl, kyl)
-        inv_k = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0)
-        multipliers = {
-            "h": np.ones(size),
-            "dx": 1j * chop * kxl * inv_k,
-            "dy": 1j * chop * kyl * inv_k,
-            "h_x": 1j * kxl,
-            "h_y": 1j * kyl,
+        inv_k = np.divide(1.0, k, out=k, where=k > 0)
+        inv_k[0, 0] = 0.0  # no mode at k = 0
+        real, imag = "re", "im"
+        multipliers = {  # name: (i or 1, real factors to multiply)
+            "h": (real, ()),
+            "dx": (imag, (inv_k, chop * kxl)),
+            "dy": (imag, (inv_k, chop * kyl)),
+            "h_x": (imag, (kxl,)),
+            "h_y": (imag, (kyl,)),
             # λ stays out of the derivatives: the Jacobian takes it in float32, as FFTOcean does.
-            "dx_x": -kxl * kxl * inv_k,
-            "dy_y": -kyl * kyl * inv_k,
-            "dx_y": -kxl * kyl * inv_k,
+            "dx_x": (real, (inv_k, -(kxl * kxl))),
+            "dy_y": (real, (inv_k, -(kyl * kyl))),
+            "dx_y": (real, (inv_k, -(kxl * kyl))),
         }
-        stack = np.empty((len(self._pairs), py, px), np.complex128)
-        for i, (re, im) in enumerate(self._pairs):
-            m = multipliers[re] + (0 if im is None else 1j * multipliers[im])
-            stack[i] = (m * shift).reshape(py, px)
+        stack = np.zeros((len(self._pairs), py, px), np.complex128)
+        for i, pair in enumerate(self._pairs):
+            for part, name in enumerate(pair):
+                if name is None:
+                    continue
+                kind, factors = multipliers[name]
+                # m_re + i·m_im with m = 1·r or i·r: r goes to the real part (1 in the real
+                # slot, i in the imaginary slot negated) or to the imaginary part.
+                to_real = (kind == real) == (part == 0)
+                dst = stack[i].real if to_real else stack[i].imag
+                sign = -1.0 if (kind == imag and part == 1) else 1.0
+                value = sign
+                for f in factors:
+                    value = value * f
+                dst += value
+            # The grid's first vertex is lattice point 0: shift by e^{ik·x0} (x0 reduced mod L).
+            x0, y0 = (float(np.remainder(o, ocean.tile_size)) for o in grid.origin)
+            stack[i] *= np.exp(1j * ky_bin * y0)[:, None]
+            stack[i] *= np.exp(1j * kx_bin * x0)[None, :]
         self._stack = stack
         self._where = {}
         for i, pair in enumerate(self._pairs):
@@ -444,6 +459,15 @@ class GridEvaluator:
             index.append((np.arange(resolution) * (p // resolution) - round(o)) % p)
         a = mesh_array.reshape((nx, ny) + mesh_array.shape[1:])
         return a[index[0]][:, index[1]]
+
+
+def _bins(m, q, p):
+    """Lattice frequencies (m·q) mod p of integer wave numbers m."""
+    b = m * q
+    if b.size and -p <= b.min() and b.max() < p:
+        np.add(b, p, out=b, where=b < 0)
+        return b
+    return np.remainder(b, p)
 
 
 def _row_runs(rows, period, count):
