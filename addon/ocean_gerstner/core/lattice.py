@@ -140,6 +140,7 @@ class GridEvaluator:
         self._rest = tuple(np.asarray(a, np.float32) for a in axes)
         self._buffers = {}
         self._last = None  # (fields buffer, where) of the last evaluate() with a displacement
+        self._plans = {}  # (fields, positions) -> what evaluate() needs for them
 
     # --- per-mesh tables ------------------------------------------------------------------------
 
@@ -279,23 +280,20 @@ class GridEvaluator:
         return np.fft.ifft(z, axis=-1, norm="forward")
 
     def _y_pass(self, partial, rows, out):
-        """Finish the transform along ky for lattice rows `rows` (x) of every pair and write them,
-        cast to out's type, into `out` (P, nx, ny) at each vertex row on those lattice rows."""
+        """Finish the transform along ky of `partial` (its _x_pass) for lattice rows `rows` (x) and
+        write them, cast to out's type, into `out` (P, nx, ny) at every vertex row on those
+        lattice rows (and every vertex column, repeating the lattice's)."""
         px, py = self.lattice
         nx, ny = out.shape[1:]
         ry = min(ny, py)
-        first = 0
-        for z in partial:
-            # numpy transposes into a C-ordered buffer for this pass: its result, transposed, is
-            # C-ordered [x, y].
-            z = np.fft.ifft(z[:, :, rows], axis=-2, norm="forward").transpose(0, 2, 1)
-            dst = out[first : first + len(z)]
-            for lo, hi in _row_runs(rows, px, nx):
-                dst[:, lo:hi, :ry] = z[:, : hi - lo, :ry]
-                for c in range(ry, ny, ry):
-                    c_hi = min(c + ry, ny)
-                    dst[:, lo:hi, c:c_hi] = dst[:, lo:hi, : c_hi - c]
-            first += len(z)
+        # numpy transposes into a C-ordered buffer for this pass: its result, transposed, is
+        # C-ordered [x, y].
+        z = np.fft.ifft(partial[:, :, rows], axis=-2, norm="forward").transpose(0, 2, 1)
+        for lo, hi in _row_runs(rows, px, nx):
+            out[:, lo:hi, :ry] = z[:, : hi - lo, :ry]
+            for c in range(ry, ny, ry):
+                c_hi = min(c + ry, ny)
+                out[:, lo:hi, c:c_hi] = out[:, lo:hi, : c_hi - c]
 
     def _fields_buffer(self, names, ctype, reuse):
         """(pair indices, {name: (slot, part)}, (P, nx, ny) complex buffer) for `names`."""
@@ -312,15 +310,13 @@ class GridEvaluator:
 
     def _run(self, t, pairs, buf, finish=None):
         """Transform `pairs` into `buf` (P, nx, ny) at the grid's vertices, then call
-        `finish(rows, same_as)` on blocks of vertex rows (`same_as`: the rows one lattice period
-        before, whose fields these repeat, or None). With two threads each transforms half the
-        pairs, then each finishes half the rows."""
+        `finish(rows)` on blocks of vertex rows. With two threads each transforms half the pairs,
+        then each finishes half the rows."""
         if not pairs:
             return
         spectrum = self.spectrum(t, self._work("spectrum", self.lattice[::-1], True))
         nx, ny = self.grid.shape
-        px = self.lattice[0]
-        rx = min(nx, px)
+        rx = min(nx, self.lattice[0])
         # The ky passes go by blocks of about 1 MB of transforms: no transient is then large
         # enough to make the allocator hand its pages back and fault them in again every frame.
         # finish() goes by blocks of about 32k vertices: in cache, and few calls.
@@ -328,22 +324,18 @@ class GridEvaluator:
         f_step = max(1, BLOCK_VERTICES // ny)
 
         def transform(chunk, out):
-            partial = [self._x_pass(spectrum, chunk)]
+            partial = self._x_pass(spectrum, chunk)
             for lo in range(0, rx, y_step):
                 self._y_pass(partial, slice(lo, min(lo + y_step, rx)), out)
 
-        def finish_rows(rows):
-            for lo in range(rows.start, rows.stop, f_step):
-                block = slice(lo, min(lo + f_step, rows.stop))
-                runs = _row_runs(block, px, nx)
-                finish(slice(*runs[0]), None)
-                for r_lo, r_hi in runs[1:]:  # the same lattice rows again, one period on
-                    finish(slice(r_lo, r_hi), slice(block.start, block.start + r_hi - r_lo))
+        def finish_rows(lo, hi):
+            for r in range(lo, hi, f_step):
+                finish(slice(r, min(r + f_step, hi)))
 
         if not (self._threaded and len(pairs) > 1):
             transform(pairs, buf)
             if finish is not None:
-                finish_rows(slice(0, rx))
+                finish_rows(0, nx)
             return
         # Both halves run on the pool's two threads, the caller waits: large transients (the
         # transforms' outputs) allocated on Blender's main thread are paged in anew each frame.
@@ -352,8 +344,8 @@ class GridEvaluator:
         for _ in pool.map(transform, (pairs[:half], pairs[half:]), (buf[:half], buf[half:])):
             pass
         if finish is not None:
-            split = (rx + 1) // 2
-            for _ in pool.map(finish_rows, (slice(0, split), slice(split, rx))):
+            split = (nx + 1) // 2
+            for _ in pool.map(finish_rows, (0, split), (split, nx)):
                 pass
 
     def spectral_fields(self, t, names, dtype=np.float64):
@@ -373,13 +365,13 @@ class GridEvaluator:
             buf = self._buffers[name] = np.empty(shape, np.float32)
         return buf
 
-    def evaluate(self, t, fields=("displacement", "normal"), positions=False, reuse=True):
-        """float32 fields at the grid's vertices (vertex order) at time t: "displacement" (M, 3)
-        metres ("position", the rest point plus displacement, instead with positions=True),
-        "normal" (M, 3) unit normals of the displaced surface, "jacobian" (M,). With reuse=True
-        the arrays are the evaluator's own buffers, overwritten by the next call."""
-        fields = checks.fields(fields, FIELDS)
-        t = checks.time(t)
+    def _plan(self, fields, positions, reuse):
+        """What evaluate() needs for these outputs, kept between frames when reuse is on: the
+        spectral fields, their buffer and views, the output arrays and the block assembler."""
+        key = (fields, positions)
+        plan = self._plans.get(key) if reuse else None
+        if plan is not None:
+            return plan
         chop = self.choppiness
         want = {f: f in fields for f in FIELDS}
         names = []
@@ -401,36 +393,47 @@ class GridEvaluator:
             out["jacobian"] = self._buffer("jacobian", (nx, ny), reuse or not want["jacobian"])
         work = [self._buffer(f"work{i}", (nx, ny)) for i in range(5)]
         pairs, where, buf = self._fields_buffer(names, np.complex64, reuse=True)
+        views = {n: buf[i].imag if part else buf[i].real for n, (i, part) in where.items()}
         rest_x, rest_y = self._rest[0][:, None], self._rest[1][None, :]
 
-        def fields_of(rows, names):
-            return {n: buf[i, rows].imag if part else buf[i, rows].real for n, (i, part) in names}
+        whole = (views, out, work, chop, rest_x, rest_y, positions)
 
-        disp_where = [(n, where[n]) for n in ("h", "dx", "dy") if n in where]
-
-        def finish(rows, same_as):
-            if same_as is None:
-                dst = {k: v[rows] for k, v in out.items()}
-                work_rows = [w[rows] for w in work]
-                f = fields_of(rows, where.items())
-                _assemble(f, dst, work_rows, chop, rest_x[rows], rest_y, positions)
+        def finish(rows):
+            if rows.start == 0 and rows.stop == nx:  # one block: no slicing
+                _assemble(*whole)
                 return
-            # One lattice period on: the same fields again, at rest points a period apart.
-            for name, value in out.items():
-                if name != disp_key:
-                    value[rows] = value[same_as]
-            if disp_key in out:
-                f = fields_of(rows, disp_where)
-                _displacement(f, out[disp_key][rows], chop, positions, rest_x[rows], rest_y)
+            _assemble(
+                {n: v[rows] for n, v in views.items()},
+                {k: v[rows] for k, v in out.items()},
+                [w[rows] for w in work],
+                chop,
+                rest_x[rows],
+                rest_y,
+                positions,
+            )
 
-        self._run(t, pairs, buf, finish)
-        if want["displacement"]:
+        result = {
+            name: value.reshape((nx * ny,) + value.shape[2:])
+            for name, value in out.items()
+            if name != "jacobian" or want["jacobian"]
+        }
+        plan = (pairs, where, buf, finish, result, want["displacement"])
+        if reuse:
+            self._plans[key] = plan
+        return plan
+
+    def evaluate(self, t, fields=("displacement", "normal"), positions=False, reuse=True):
+        """float32 fields at the grid's vertices (vertex order) at time t: "displacement" (M, 3)
+        metres ("position", the rest point plus displacement, instead with positions=True),
+        "normal" (M, 3) unit normals of the displaced surface, "jacobian" (M,). With reuse=True
+        the arrays are the evaluator's own buffers, overwritten by the next call."""
+        pairs, where, buf, finish, result, displaced = self._plan(
+            checks.fields(fields, FIELDS), bool(positions), reuse
+        )
+        self._run(checks.time(t), pairs, buf, finish)
+        if displaced:
             self._last = (buf, where)
-        result = {}
-        for name, value in out.items():
-            if name != "jacobian" or want["jacobian"]:
-                result[name] = value.reshape((nx * ny,) + value.shape[2:])
-        return result
+        return dict(result)
 
     def last_displacement(self):
         """The displacement (M, 3) float32 of the last evaluate() that computed one (positions or
