@@ -59,8 +59,18 @@ def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
     engine = model_cls(detail, s.steepness)
     n = manifest["cascades"][0]["resolution"]
     t = translate.ocean_time(7, 24.0, s)
-    if model == "FFT":
+    if model == "FFT" and manifest["cascades"][0]["tiled"]:
         want = engine.ocean.evaluate(t, ("displacement", "normal"))
+    elif model == "FFT":  # 64 vertices between the tile's nodes: the Fourier sum at each vertex
+        from ocean_gerstner.core import query
+
+        rest = ocean_mesh.rest_xy(s.size, 64)
+        d, g = query.FFTSurface(engine.ocean).displacement_and_jacobian(rest, t)
+        eye = np.eye(3)[:, :2]  # ∂(x, y, 0)/∂(x, y)
+        tx, ty = (eye[:, i] + g[:, :, i] for i in (0, 1))
+        normal = np.cross(tx, ty)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        want = {"displacement": d.reshape(64, 64, 3), "normal": normal.reshape(64, 64, 3)}
     else:
         rest = ocean_mesh.rest_xy(s.size, 64)
         f = engine.waves.evaluate(rest, t, ("displacement", "normal"))
@@ -149,9 +159,10 @@ def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
     folder = path.parent / "ocean_bake" / obj.name
     names = _exrs(folder)
     assert 0 < len(names) < 3 * 400
+    n = json.loads((folder / "bake.json").read_text())["cascades"][0]["resolution"]
     for name in names:  # every file a whole image of the bake's size
         px = read_png(folder / name)
-        assert px.shape[:2] == (60, 60), name
+        assert px.shape[:2] == (n, n), name
     leftovers = [p.name for p in folder.iterdir() if p.name.startswith(".")]
     print(f"killed after {len(names)} files; temporary files left: {leftovers}")
     scene.frame_end = 40

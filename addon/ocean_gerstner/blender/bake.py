@@ -3,8 +3,9 @@
 Per frame and field: `<dir>/<field>_c<k>_####.exr` with `<dir>` = `//ocean_bake/<object>/`
 beside the .blend (k = cascade index: 0, one tile). Fields are those the scene uses:
 displacement xyz, the unit normal, foam (with persistence) and, with a floor showing them,
-caustics. A tiled model (FFT) bakes its periodic tile ([x, y] = node (x·L/N, y·L/N)); the
-others bake the mesh's vertex grid ([i, j] = vertex i·n + j). `bake.json` records the
+caustics. A tiled model (FFT) whose vertices sit on its nodes bakes its periodic tile
+([x, y] = node (x·L/N, y·L/N)); other meshes and models bake the vertex grid ([i, j] = vertex
+i·n + j). `bake.json` records the
 parameters, frame range, fps, fields, cascades and a checksum of everything the pixels depend
 on; a bake whose checksum differs from the current settings is stale.
 
@@ -31,6 +32,7 @@ import bpy
 import numpy as np
 
 from .. import translate
+from ..core import GridSampler
 from . import floor, sun
 from . import mesh as ocean_mesh
 
@@ -86,7 +88,15 @@ class Plan:
         self.sun = tuple(sun.scene_sun(scene)) if self.caustics else None
         self.fields = ("displacement", "normal") + ("foam",) * (self.foam is not None)
         self.fields += ("caustics",) * self.caustics
-        self.tiled = self.model.tiled
+        # A tile bake plays back exactly only where the vertices sit on the tile's nodes (the
+        # live mesh is the Fourier sum at its vertices, between nodes too): else the vertex grid.
+        rest = ocean_mesh.rest_xy(s.size, self.n)
+        self.tiled = (
+            self.model.tiled
+            and GridSampler(
+                rest, self.detail.params.tile_size, self.detail.params.resolution
+            ).on_grid
+        )
         self.resolution = self.detail.params.resolution if self.tiled else self.n
         self.loop_frames = _loop_frames(s, self.fps)
         settings = {
@@ -340,8 +350,14 @@ def _bake_frames(plan, out, frames, progress):
     history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
     times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
 
+    rest32 = np.zeros((len(rest), 3), np.float32)
+    rest32[:, :2] = rest
+
     def evaluate(t):
-        return engine.evaluate(prepared, t, history, jacobian=plan.caustics)
+        result = engine.evaluate(prepared, t, history, jacobian=plan.caustics)
+        if "displacement" not in result:  # the model gave positions: the bake stores offsets
+            result["displacement"] = np.subtract(result.pop("position"), rest32)
+        return result
 
     writer = _Writer(plan.precision)
     pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
