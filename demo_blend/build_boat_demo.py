@@ -128,16 +128,8 @@ def build(path=BLEND):
 
 
 if __name__ == "__main__":
-    out = sys.argv[sys.argv.index("--") + 1] if "--" in sys.argv else BLEND
     sys.path.insert(0, str(ROOT / "addon"))
     from ocean_gerstner import cli
 
-    status = 0
-    try:
-        build(pathlib.Path(out))
-    except Exception:
-        import traceback
-
-        traceback.print_exc()
-        status = 1
-    cli.exit_process(status)  # the bpy 4.x wheels crash or hang in their own exit
+    out = pathlib.Path(sys.argv[sys.argv.index("--") + 1]) if "--" in sys.argv else BLEND
+    cli.run_as_process(lambda: build(out) and 0)

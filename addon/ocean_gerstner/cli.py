@@ -378,8 +378,15 @@ def exit_process(code):
 
 def run(argv=None):
     """main() as a process: argparse's exits and uncaught errors also leave by exit_process."""
+    run_as_process(main, argv)
+
+
+def run_as_process(func, *args):
+    """func(*args) as the whole process (the CLI, the demo builders): its return value is the
+    exit status; SystemExit, Ctrl-C and uncaught errors (with their traceback) also end in
+    exit_process, the exit every bpy wheel survives."""
     try:
-        code = main(argv)
+        code = func(*args)
     except SystemExit as exc:  # argparse's errors and --help
         code = exc.code
     except KeyboardInterrupt:

@@ -109,6 +109,40 @@ def test_the_horizon_follows_the_render_camera_and_snaps(scene, monkeypatch):
     assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["origin"]
 
 
+def test_the_horizon_follows_the_viewport_eye_through_its_timer(scene, monkeypatch):
+    """Viewport navigation announces no handler: the timer polls the 3D view's eye and re-centres
+    the rings once it leaves a snap cell. The wheel's default screen has a 3D view, which the
+    horizon follows; its view cannot be navigated without a redraw, so the moves are given."""
+    import bpy
+    from mathutils import Vector
+
+    from ocean_gerstner.blender import horizon_mesh, runtime
+
+    obj = _add()
+    scene.frame_set(2)
+    assert bpy.app.timers.is_registered(horizon_mesh._poll)
+    assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["view"]
+    step = runtime.of(obj.data).horizon.layout.snap[0]
+    view = horizon_mesh._view_eye()
+    centre = positions(obj)[0, :2]  # the centre vertex, on the innermost lattice
+    assert np.abs(centre - np.array(view[:2])).max() <= step
+    eye = Vector((0.0, 0.0, 12.0))  # the origin is a cell centre of every ring
+    monkeypatch.setattr(horizon_mesh, "_view_eye", lambda: eye)
+    assert horizon_mesh._poll() == horizon_mesh.POLL_INTERVAL
+    moved = positions(obj)
+    np.testing.assert_allclose(moved[0, :2], eye[:2], atol=1e-3)
+    eye.x += 0.4 * step  # inside every ring's snap cell: nothing is rewritten
+    horizon_mesh._poll()
+    np.testing.assert_array_equal(positions(obj), moved)
+    monkeypatch.setattr(runtime.flags, "rendering", True)  # a render owns the mesh: hands off
+    eye.x += 50.0
+    horizon_mesh._poll()
+    np.testing.assert_array_equal(positions(obj), moved)
+    monkeypatch.setattr(runtime.flags, "rendering", False)
+    horizon_mesh._poll()
+    assert abs(positions(obj)[0, 0] - eye.x) <= step
+
+
 def test_bad_cascade_settings_are_refused_and_change_nothing(scene):
     import bpy
 
