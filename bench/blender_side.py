@@ -212,7 +212,8 @@ def _core_frame_ms(vertices, fft, foam):
     axis = np.linspace(-0.5 * TILE, 0.5 * TILE, vertices)
     x, y = np.meshgrid(axis, axis, indexing="ij")
     points = np.stack([x.ravel(), y.ravel()], axis=1)
-    detail = models.FFTModel.choose_detail(sea(resolution=fft), TILE / (vertices - 1), 64)
+    params = sea(resolution=fft, tile_size=TILE)  # the scene's tile, so the lattice is the same
+    detail = models.FFTModel.choose_detail(params, TILE / (vertices - 1), 64)
     model = models.FFTModel(detail, 0.6)
     prepared = model.prepare(points)
     history = model.foam_history(prepared, 0.87, 2.0) if foam else None
@@ -226,12 +227,18 @@ def _core_frame_ms(vertices, fft, foam):
     return ms, detail.params.resolution, lattice
 
 
-def run(log=print, quick=False):
+def run(log=print, quick=False, cases=None, foam=None):
+    """Every case of CASES × FIELD_SETS; `cases` (vertex counts) and `foam` (True/False) pick
+    some of them."""
     _register()
     rows, profiles = [], []
     for vertices, fft, resolutions in CASES:
-        for label, foam in FIELD_SETS.items():
-            scene, ours, theirs = _scene(vertices, fft, resolutions, foam)
+        if cases is not None and vertices not in cases:
+            continue
+        for label, foam_on in FIELD_SETS.items():
+            if foam is not None and foam_on != foam:
+                continue
+            scene, ours, theirs = _scene(vertices, fft, resolutions, foam_on)
             blocks, per_block = (2, 2) if quick else FRAMES[vertices]
             samples = {"ours": []} | {r: [] for r in resolutions}
             grids = {}
@@ -247,7 +254,7 @@ def run(log=print, quick=False):
                     if key not in grids:
                         grids[key] = _grid_side(obj) - 1
             prof = _profile(scene, ours, theirs.values(), frame + 1, 3 if quick else 6)
-            core, tile, lattice = _core_frame_ms(vertices, fft, foam)
+            core, tile, lattice = _core_frame_ms(vertices, fft, foam_on)
             bare = _bare_fft_ms(lattice or tile)
             ours_ms = 1e3 * float(np.median(samples["ours"]))
             row = {

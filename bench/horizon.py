@@ -29,7 +29,7 @@ def _scene():
 
     from ocean_gerstner.blender import horizon_mesh
 
-    scene, ours, theirs = blender_side._scene(256, (16,), foam=False)
+    scene, ours, theirs = blender_side._scene(257, 256, (16,), foam=False)
     cam_data = bpy.data.cameras.new("Bench Camera")
     cam = bpy.data.objects.new("Bench Camera", cam_data)
     cam.location = (0.0, -100.0, 8.0)
