@@ -197,6 +197,27 @@ def _profile(scene, ours, theirs, start, count):
     return parts
 
 
+def _floor_ms(scene, ours, theirs, start, count):
+    """Median frame_set of our ocean with its engine's evaluation replaced by a kept result: what
+    Blender, the handler's glue and the mesh write cost alone (the part no engine speed-up
+    removes)."""
+    from ocean_gerstner.blender import runtime
+
+    for o in theirs:
+        o.hide_viewport = True
+    ours.hide_viewport = False
+    scene.frame_set(start)
+    state = runtime.of(ours.data)
+    engine = next(reversed(state._engines.values()))  # the one the last frame used
+    kept = engine.evaluate(state.prepared, 0.0, state.foam, tile=False, reuse=False)
+    engine.evaluate = lambda *args, **kwargs: dict(kept)  # shadows the method on this instance
+    try:
+        samples, _ = _time_frames(scene, ours, theirs, start + 1, count)
+    finally:
+        del engine.evaluate
+    return 1e3 * float(np.median(samples))
+
+
 def _bare_fft_ms(n, count=8):
     stack = np.zeros((count, n, n // 2 + 1), dtype=np.complex128)
     return median_ms(
@@ -254,6 +275,7 @@ def run(log=print, quick=False, cases=None, foam=None):
                     if key not in grids:
                         grids[key] = _grid_side(obj) - 1
             prof = _profile(scene, ours, theirs.values(), frame + 1, 3 if quick else 6)
+            floor = _floor_ms(scene, ours, theirs.values(), frame + 20, 4 if quick else 8)
             core, tile, lattice = _core_frame_ms(vertices, fft, foam_on)
             bare = _bare_fft_ms(lattice or tile)
             ours_ms = 1e3 * float(np.median(samples["ours"]))
@@ -268,6 +290,7 @@ def run(log=print, quick=False, cases=None, foam=None):
                 "ours_mean_ms": 1e3 * float(np.mean(samples["ours"])),
                 "ours_grid": grids["ours"],
                 "bare_irfft2x8_ms": bare,
+                "floor_ms": floor,
                 "core_frame_ms": core,
                 "theirs": {},
             }

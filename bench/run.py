@@ -145,8 +145,8 @@ def write_results(ctx, path):
         "",
         "| case (ours: cells, FFT tile, lattice) | modifier | fields | ours (ms) | modifier (ms) |"
         " modifier / ours | ours: FFTModel.evaluate alone (ms) | bare stacked irfft2 ×8 at the "
-        "lattice size (ms) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "lattice size (ms) | ours without the evaluation (ms) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in ctx["blender"][0]:
         case = row.get("case", f"{row['n']}²")
@@ -157,7 +157,8 @@ def write_results(ctx, path):
             lines.append(
                 f"| {case} ({where}) | r={r}: {v['grid']}² | {row['fields']} | "
                 f"{row['ours_ms']:.2f} | {v['ms']:.2f} | **{v['ratio']:.2f}×** | "
-                f"{row['core_frame_ms']:.2f} | {row['bare_irfft2x8_ms']:.2f} |"
+                f"{row['core_frame_ms']:.2f} | {row['bare_irfft2x8_ms']:.2f} | "
+                f"{row['floor_ms']:.2f} |"
             )
     # The conservative comparison per row: the modifier grid with the fewest cells.
     verdicts = [
@@ -190,7 +191,9 @@ def write_results(ctx, path):
         "",
         "“bare stacked irfft2 ×8” is numpy's `irfft2` of 8 half-spectra (h, Dx, Dy, ∂h/∂x, "
         "∂h/∂y, ∂Dx/∂x, ∂Dy/∂y, ∂Dx/∂y) at the size our frame transforms, same run: the "
-        "transform cost of the straightforward approach.",
+        "transform cost of the straightforward approach. “Without the evaluation”: our "
+        "`frame_set` with the engine's evaluation replaced by a kept result (Blender, the "
+        "handler's glue and the mesh write): the part no faster engine removes.",
         "",
         "### Where our frame goes (cProfile, ms per frame)",
         "",
