@@ -197,6 +197,27 @@ def _profile(scene, ours, theirs, start, count):
     return parts
 
 
+def _floor_ms(scene, ours, theirs, start, count):
+    """Median frame_set of our ocean with its engine's evaluation replaced by a kept result: what
+    Blender, the handler's glue and the mesh write cost alone (the part no engine speed-up
+    removes)."""
+    from ocean_gerstner.blender import runtime
+
+    for o in theirs:
+        o.hide_viewport = True
+    ours.hide_viewport = False
+    scene.frame_set(start)
+    state = runtime.of(ours.data)
+    engine = next(reversed(state._engines.values()))  # the one the last frame used
+    kept = engine.evaluate(state.prepared, 0.0, state.foam, tile=False, reuse=False)
+    engine.evaluate = lambda *args, **kwargs: dict(kept)  # shadows the method on this instance
+    try:
+        samples, _ = _time_frames(scene, ours, theirs, start + 1, count)
+    finally:
+        del engine.evaluate
+    return 1e3 * float(np.median(samples))
+
+
 def _bare_fft_ms(n, count=8):
     stack = np.zeros((count, n, n // 2 + 1), dtype=np.complex128)
     return median_ms(
@@ -212,7 +233,8 @@ def _core_frame_ms(vertices, fft, foam):
     axis = np.linspace(-0.5 * TILE, 0.5 * TILE, vertices)
     x, y = np.meshgrid(axis, axis, indexing="ij")
     points = np.stack([x.ravel(), y.ravel()], axis=1)
-    detail = models.FFTModel.choose_detail(sea(resolution=fft), TILE / (vertices - 1), 64)
+    params = sea(resolution=fft, tile_size=TILE)  # the scene's tile, so the lattice is the same
+    detail = models.FFTModel.choose_detail(params, TILE / (vertices - 1), 64)
     model = models.FFTModel(detail, 0.6)
     prepared = model.prepare(points)
     history = model.foam_history(prepared, 0.87, 2.0) if foam else None
@@ -226,12 +248,18 @@ def _core_frame_ms(vertices, fft, foam):
     return ms, detail.params.resolution, lattice
 
 
-def run(log=print, quick=False):
+def run(log=print, quick=False, cases=None, foam=None):
+    """Every case of CASES × FIELD_SETS; `cases` (vertex counts) and `foam` (True/False) pick
+    some of them."""
     _register()
     rows, profiles = [], []
     for vertices, fft, resolutions in CASES:
-        for label, foam in FIELD_SETS.items():
-            scene, ours, theirs = _scene(vertices, fft, resolutions, foam)
+        if cases is not None and vertices not in cases:
+            continue
+        for label, foam_on in FIELD_SETS.items():
+            if foam is not None and foam_on != foam:
+                continue
+            scene, ours, theirs = _scene(vertices, fft, resolutions, foam_on)
             blocks, per_block = (2, 2) if quick else FRAMES[vertices]
             samples = {"ours": []} | {r: [] for r in resolutions}
             grids = {}
@@ -247,7 +275,8 @@ def run(log=print, quick=False):
                     if key not in grids:
                         grids[key] = _grid_side(obj) - 1
             prof = _profile(scene, ours, theirs.values(), frame + 1, 3 if quick else 6)
-            core, tile, lattice = _core_frame_ms(vertices, fft, foam)
+            floor = _floor_ms(scene, ours, theirs.values(), frame + 20, 4 if quick else 8)
+            core, tile, lattice = _core_frame_ms(vertices, fft, foam_on)
             bare = _bare_fft_ms(lattice or tile)
             ours_ms = 1e3 * float(np.median(samples["ours"]))
             row = {
@@ -261,6 +290,7 @@ def run(log=print, quick=False):
                 "ours_mean_ms": 1e3 * float(np.mean(samples["ours"])),
                 "ours_grid": grids["ours"],
                 "bare_irfft2x8_ms": bare,
+                "floor_ms": floor,
                 "core_frame_ms": core,
                 "theirs": {},
             }
