@@ -1,6 +1,7 @@
-"""The sea to the horizon (FFT Cascades on the horizon mesh) against today's single tile and
-Blender's Ocean modifier, in one bpy process and one scene (bench/blender_side.py's method:
-the oceans not being timed are hidden, timed in alternating blocks of consecutive frames).
+"""The sea to the horizon (FFT Cascades on the horizon mesh: images, and vertex positions read
+from them) against today's single tile and Blender's Ocean modifier, in one bpy process and one
+scene (bench/blender_side.py's method: the oceans not being timed are hidden, timed in
+alternating blocks of consecutive frames).
 
 Rows: our single 256² FFT tile on a 257² grid (normals + chop, no foam); the modifier at
 resolution 16 (256²); the default three cascades to the horizon at the viewport's grids
@@ -29,7 +30,7 @@ def _scene():
 
     from ocean_gerstner.blender import horizon_mesh
 
-    scene, ours, theirs = blender_side._scene(256, (16,), foam=False)
+    scene, ours, theirs = blender_side._scene(257, 256, (16,), foam=False)
     cam_data = bpy.data.cameras.new("Bench Camera")
     cam = bpy.data.objects.new("Bench Camera", cam_data)
     cam.location = (0.0, -100.0, 8.0)

@@ -1,11 +1,12 @@
-"""The FFT Cascades ocean in Blender: the horizon mesh, its GN displacement from images (held to
-the core's CPU sampler), camera follow, refusals, and odd cameras that must still render."""
+"""The FFT Cascades ocean in Blender: the horizon mesh, its displacement read from the images
+(held to the core's CascadeSampler), camera follow, refusals, and odd cameras that must still
+render."""
 
 import math
 
 import numpy as np
 import pytest
-from bpy_session import positions
+from bpy_session import attribute
 
 pytestmark = pytest.mark.blender
 
@@ -27,6 +28,12 @@ def _evaluated(obj):
     return data, co.reshape(-1, 3).astype(np.float64)
 
 
+def _rest(obj):
+    from ocean_gerstner.blender.mesh import REST_ATTR
+
+    return attribute(obj, REST_ATTR, 3).astype(np.float64)
+
+
 def _engine(obj):
     from ocean_gerstner import translate
     from ocean_gerstner.blender import runtime, updater
@@ -39,15 +46,16 @@ def _engine(obj):
     return engine.ocean
 
 
-def test_gn_displacement_matches_the_core_sampler(scene):
+def test_the_displacement_matches_the_core_sampler(scene):
     """Where every cascade is shown (mask 1), the evaluated mesh is rest + the core's summed
-    displacement (CascadeSampler: bilinear gathers of the same tiles, blended in numpy)."""
+    displacement (CascadeSampler: float64 gathers of its own transforms, blended), and the
+    images hold the same tiles (CPU path and texture path read one frame)."""
     from ocean_gerstner.blender.cascade_textures import BLEND_ATTR
     from ocean_gerstner.blender.updater import scene_time
 
     obj = _add()
     scene.frame_set(7)
-    rest = positions(obj)  # the mesh holds the rest positions; GN displaces the evaluated copy
+    rest = _rest(obj)
     data, moved = _evaluated(obj)
     assert len(data.vertices) == len(rest)
     ocean = _engine(obj)
@@ -65,18 +73,35 @@ def test_gn_displacement_matches_the_core_sampler(scene):
     assert np.abs(got - want).max() < 2e-3 * hs + 1e-4
     # Far out, skipped cascades leave only what the mask keeps, never a hole or a NaN.
     assert np.isfinite(moved).all()
+    # The shader's images: texel [j, i] of A and B is tile node (i, j) of the core's fields.
+    import bpy
+
+    from ocean_gerstner.blender.cascade_textures import image_name
+
+    for c, tile in enumerate(ocean.tiles(t, dtype=np.float64)):
+        n = ocean.resolutions[c]
+        px = {}
+        for which in "AB":
+            buf = np.empty(n * n * 4, np.float32)
+            bpy.data.images[image_name(obj, c, which)].pixels.foreach_get(buf)
+            px[which] = buf.reshape(n, n, 4).transpose(1, 0, 2)  # → [x, y]
+        jt = tile["jacobian_terms"]
+        want_a = np.concatenate([tile["displacement"], jt[..., 2:]], axis=-1)
+        want_b = np.concatenate([tile["slope"], jt[..., :2]], axis=-1)
+        np.testing.assert_allclose(px["A"], want_a, atol=1e-5 * hs)
+        np.testing.assert_allclose(px["B"], want_b, atol=1e-5)
 
 
 def test_the_evaluated_surface_has_no_crack_and_reaches_the_horizon(scene):
-    """GN moves vertices only: every edge of the displaced mesh still joins two faces except
-    on the rim, which lies at the reach (≥ 20 km, past sqrt(2Rh))."""
+    """Displacement moves vertices only: every edge of the displaced mesh still joins two faces
+    except on the rim, which lies at the reach (≥ 20 km, past sqrt(2Rh))."""
     obj = _add()
     scene.frame_set(3)
     data, moved = _evaluated(obj)
     edges = np.empty(len(data.edges) * 2, np.int32)
     data.edges.foreach_get("vertices", edges)
     assert len(data.vertices) - len(data.edges) + len(data.polygons) == 1  # a disc
-    rest = positions(obj)
+    rest = _rest(obj)
     eye = scene.camera.matrix_world.translation
     r = np.hypot(rest[:, 0] - eye.x, rest[:, 1] - eye.y)
     height = eye.z
@@ -95,13 +120,13 @@ def test_the_horizon_follows_the_render_camera_and_snaps(scene, monkeypatch):
     step = layout.snap[0]
     cam.location.x = round(cam.location.x / step) * step  # the centre of a snap cell
     scene.frame_set(3)
-    before = positions(obj)
+    before = _rest(obj)
     cam.location.x += 0.4 * step  # inside the innermost rings' cell: nothing moves
     scene.frame_set(4)
-    np.testing.assert_array_equal(positions(obj), before)
+    np.testing.assert_array_equal(_rest(obj), before)
     cam.location.x += 50.0
     scene.frame_set(5)
-    after = positions(obj)
+    after = _rest(obj)
     assert abs((after[0, 0] - before[0, 0]) - 50.0) <= step
     assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["camera"]
     scene.camera = None
@@ -119,11 +144,13 @@ def test_bad_cascade_settings_are_refused_and_change_nothing(scene):
 
 
 def test_switching_back_to_fft_restores_the_plane(scene):
+    from ocean_gerstner.blender import cascade_textures
+
     obj = _add(add_camera=False)
-    assert obj.modifiers
+    assert cascade_textures.attached(obj)
     obj.ocean_gerstner.model = "FFT"
     s = obj.ocean_gerstner
-    assert not obj.modifiers
+    assert not cascade_textures.attached(obj)
     assert len(obj.data.vertices) == s.vertex_resolution**2
     assert not s.last_error
 

@@ -1,7 +1,8 @@
 """The cascades' per-frame float images and the shader that reads them per pixel.
 
-Images, per cascade c (docs/cascades.md): A = (λDx, λDy, h, λ∂Dx/∂y), B = (∂h/∂x, ∂h/∂y,
-λ∂Dx/∂x, λ∂Dy/∂y), float RGBA, Non-Color, REPEAT, written with one foreach_set each per frame.
+Images, per cascade c (core.cascade_images, docs/cascades.md): A = (λDx, λDy, h, λ∂Dx/∂y),
+B = (∂h/∂x, ∂h/∂y, λ∂Dx/∂x, λ∂Dy/∂y), float RGBA, Non-Color, REPEAT, written with one
+foreach_set each per frame.
 
 The shader ("<object> Cascade Surface" group, in the water material) sums every cascade's fields
 at the pixel's rest position with the blend (and its ∂Φ terms) and assembles the normal and the
@@ -34,9 +35,9 @@ def image_name(obj, cascade, which):
     return f"{obj.name} Cascade {cascade} {which}"
 
 
-def _write_rgba(name, grid):
-    """Float image `name` from an (N, N, 4) [x, y]-indexed grid (Blender's rows are y)."""
-    n = grid.shape[0]
+def _write_rgba(name, pixels):
+    """Float image `name` from an (N, N, 4) float32 buffer in Blender's pixel order."""
+    n = pixels.shape[0]
     image = bpy.data.images.get(name)
     if image is not None and tuple(image.size) != (n, n):
         bpy.data.images.remove(image)
@@ -45,17 +46,14 @@ def _write_rgba(name, grid):
         image = bpy.data.images.new(name, n, n, alpha=True, float_buffer=True)
         image.colorspace_settings.name = "Non-Color"
         image.alpha_mode = "CHANNEL_PACKED"  # A is data, never premultiplied
-    image.pixels.foreach_set(np.ascontiguousarray(grid.transpose(1, 0, 2)).ravel())
+    image.pixels.foreach_set(pixels.reshape(-1))
     image.update()
     return image
 
 
-def write_images(obj, ocean, t):
-    """Both images of every cascade at time t (s)."""
-    for c, tile in enumerate(ocean.tiles(t)):
-        d, s, j = tile["displacement"], tile["slope"], tile["jacobian_terms"]
-        a = np.concatenate([d, j[..., 2:3]], axis=-1)
-        b = np.concatenate([s, j[..., 0:2]], axis=-1)
+def write_images(obj, images):
+    """Both images of every cascade from core.cascade_images.ImageFrames' buffers."""
+    for c, (a, b) in enumerate(images):
         _write_rgba(image_name(obj, c, "A"), a)
         _write_rgba(image_name(obj, c, "B"), b)
 
@@ -331,12 +329,17 @@ def attach(obj, ocean, camera, width, threshold):
     return mat
 
 
+def attached(obj):
+    """True if obj's material holds the cascade surface."""
+    mat = obj.active_material
+    return mat is not None and mat.node_tree is not None and NODE in mat.node_tree.nodes
+
+
 def detach(obj):
     """Give the water material back its attribute normal and foam, and its roughness setting."""
-    mat = obj.active_material
-    if mat is None or mat.node_tree is None or NODE not in mat.node_tree.nodes:
+    if not attached(obj):
         return
-    tree = mat.node_tree
+    tree = obj.active_material.node_tree
     group = tree.nodes[NODE].node_tree
     tree.nodes.remove(tree.nodes[NODE])
     if group is not None and group.users == 0:

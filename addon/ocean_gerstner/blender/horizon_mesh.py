@@ -1,9 +1,10 @@
 """A textured model's ocean (models.WaveModel.textured): the horizon mesh of core.horizon
-around the viewpoint, displaced by the Geometry Nodes modifier from per-frame images and shaded
-from the same images per pixel.
+around the viewpoint, displaced from per-frame images and shaded from the same images per pixel.
 
-Per frame Python only writes the images (core.cascades.CascadeOcean.tiles, one foreach_set per
-image); the mesh's rest positions change only when the viewpoint leaves a ring's snap cell. The
+Per frame Python fills the images (core.cascade_images.ImageFrames, one foreach_set per image)
+and writes the vertex positions read from them (ImageDisplacement: a bilinear lookup per vertex
+and cascade, ~5× cheaper than the same lookups in a Geometry Nodes field; bench/horizon.py);
+the mesh's rest positions change only when the viewpoint leaves a ring's snap cell. The
 viewpoint is the scene camera in renders; in the viewport, the first 3D view's eye (a timer
 follows navigation, which no handler announces), else the scene camera, else the object origin.
 """
@@ -12,8 +13,8 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
-from ..core import cascades, horizon
-from . import cascade_textures, geometry_nodes, runtime
+from ..core import cascade_images, cascades, horizon
+from . import cascade_textures, runtime
 from .mesh import GRID_KEY, REST_ATTR
 from .oceans import ocean_objects
 from .scene_setup import HORIZON_TAG
@@ -33,6 +34,7 @@ class HorizonState:
         self.layout_key = self.layout = self.centres = None
         self.shading_key = None
         self.image_key = None
+        self.frames = self.displacement = self.rest = None
         self.follows = "origin"
 
 
@@ -98,16 +100,17 @@ def _vector_attr(mesh, name, values):
 
 
 def _write_rest(mesh, layout, centre_xy, ocean):
+    """Rest positions, blend and mask attributes; returns (rest (V, 3), ImageDisplacement)."""
     xy = layout.rest_xy(centre_xy)
     co = np.zeros((xy.shape[0], 3), dtype=np.float32)
     co[:, :2] = xy
-    mesh.attributes["position"].data.foreach_set("vector", co.ravel())
     _vector_attr(mesh, REST_ATTR, co)
     masks = horizon.cascade_masks(ocean.bands, layout.vertex_spacing())
-    for c, (cw, sw, gx, gy) in horizon.blend_weights(ocean, xy).items():
+    blend = horizon.blend_weights(ocean, xy)
+    for c, (cw, sw, gx, gy) in blend.items():
         _vector_attr(mesh, cascade_textures.BLEND_ATTR.format(c), np.stack([cw, sw, masks[c]], -1))
         _vector_attr(mesh, cascade_textures.GRAD_ATTR.format(c), np.stack([gx, gy, 0 * gx], -1))
-    mesh.update()
+    return co, cascade_images.ImageDisplacement(ocean, xy, masks, blend)
 
 
 def _far_sea(obj, hidden):
@@ -136,19 +139,24 @@ def update(obj, scene, state, engine_key, engine, t, force, render):
     centres = h.layout.centres(eye_xy)
     moved = h.centres is None or not np.array_equal(centres, h.centres)
     if moved:
-        _write_rest(mesh, h.layout, eye_xy, ocean)
+        h.rest, h.displacement = _write_rest(mesh, h.layout, eye_xy, ocean)
         h.centres = centres
+    if h.frames is None or h.frames.ocean is not ocean:
+        h.frames = cascade_images.ImageFrames(ocean)
     image_key = (engine_key, t)
-    images = force or rebuilt or h.image_key != image_key
+    images = force or moved or h.image_key != image_key
     if images:
-        cascade_textures.write_images(obj, ocean, t)
+        frame = h.frames(t)
+        cascade_textures.write_images(obj, frame)
+        co = h.displacement(frame)
+        co += h.rest
+        mesh.attributes["position"].data.foreach_set("vector", co.reshape(-1))
+        mesh.update()
         h.image_key = image_key
     width = scene.render.resolution_x * scene.render.resolution_percentage // 100
     shading_key = (engine_key, scene.camera, width, s.foam_threshold, s.foam_enabled)
-    shading = h.shading_key != shading_key or obj.modifiers.get(geometry_nodes.MODIFIER) is None
+    shading = h.shading_key != shading_key or not cascade_textures.attached(obj)
     if shading:
-        group = geometry_nodes.build_group(obj, ocean)
-        geometry_nodes.ensure_modifier(obj, group)
         cascade_textures.attach(obj, ocean, scene.camera, width, s.foam_threshold)
         _far_sea(obj, hidden=True)
         h.shading_key = shading_key
@@ -159,14 +167,14 @@ def update(obj, scene, state, engine_key, engine, t, force, render):
 
 
 def release(obj):
-    """Back to a per-vertex model: drop the modifier and the cascade shading (cheap when there
-    is nothing to drop)."""
-    if obj.modifiers.get(geometry_nodes.MODIFIER) is None:
+    """Back to a per-vertex model: drop the cascade shading (cheap when there is nothing to
+    drop)."""
+    state = runtime.of(obj.data)
+    if getattr(state, "horizon", None) is None and not cascade_textures.attached(obj):
         return
-    geometry_nodes.remove_modifier(obj)
     cascade_textures.detach(obj)
     _far_sea(obj, hidden=False)
-    runtime.of(obj.data).horizon = None
+    state.horizon = None
 
 
 def fit_camera(camera, cap):

@@ -485,7 +485,7 @@ class CascadeSampler:
 
     def _gather(self, ocean, points):
         if self.interpolation == "bilinear":
-            return _Bilinear(points, ocean.tile_size, ocean.resolution)
+            return BilinearGather(points, ocean.tile_size, ocean.resolution)
         kx, ky, _, _, omega = (np.asarray(a) for a in ocean.modes)
         live = omega > 0  # the modes the cascade keeps (ω = 0 marks dropped ones)
         k = np.stack([kx[live], ky[live]], axis=-1)
@@ -498,7 +498,7 @@ class CascadeSampler:
         points]: one transform (or one set of mode coefficients) serves both copies."""
         chop = self.ocean.params.choppiness
         scale = np.array([chop if n.startswith("d") else 1.0 for n in names])
-        if isinstance(gathers[0], _Bilinear):
+        if isinstance(gathers[0], BilinearGather):
             f = ocean.spectral_fields(t, names)
             n = ocean.resolution
             stack = np.empty((n * n, len(names)))
@@ -594,12 +594,14 @@ def _tile_terms(names, vals, weights):
     return out
 
 
-class _Bilinear:
+class BilinearGather:
     """Periodic bilinear gather of (N², F) tile stacks at (M, 2) rest points; node [i, j] rests
-    at (i, j)·L/N (GridSampler's convention). One (M, 4, F) take and a batched 4-term product:
-    about 3× faster than four separate corner gathers."""
+    at (i, j)·L/N (GridSampler's convention). The stack's rows are [x, y] (row i·N + j), or with
+    `rows_are_y` Blender's pixel order (row j·N + i). One (M, 4, F) take and a batched 4-term
+    product: about 3× faster than four separate corner gathers. `index` (M, 4) and `weights`
+    (M, 4) are the corners and their weights."""
 
-    def __init__(self, points, tile_size, resolution):
+    def __init__(self, points, tile_size, resolution, rows_are_y=False):
         n = resolution
         u = np.remainder(points / tile_size * n, n)
         i0 = np.floor(u).astype(np.int64)
@@ -607,19 +609,20 @@ class _Bilinear:
         i0 %= n  # u can round up to n
         i1 = (i0 + 1) % n
         fx, fy = frac[:, 0], frac[:, 1]
-        self._index = np.stack(
+        sx, sy = (1, n) if rows_are_y else (n, 1)
+        self.index = np.stack(
             [
-                i0[:, 0] * n + i0[:, 1],
-                i1[:, 0] * n + i0[:, 1],
-                i0[:, 0] * n + i1[:, 1],
-                i1[:, 0] * n + i1[:, 1],
+                i0[:, 0] * sx + i0[:, 1] * sy,
+                i1[:, 0] * sx + i0[:, 1] * sy,
+                i0[:, 0] * sx + i1[:, 1] * sy,
+                i1[:, 0] * sx + i1[:, 1] * sy,
             ],
             axis=-1,
         )
-        self._weights = np.stack(
+        self.weights = np.stack(
             [(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], axis=-1
-        )[:, None, :]
+        )
 
     def __call__(self, stack):
-        corners = np.take(stack, self._index, axis=0)  # (M, 4, F)
-        return np.matmul(self._weights, corners)[:, 0, :]
+        corners = np.take(stack, self.index, axis=0)  # (M, 4, F)
+        return np.matmul(self.weights[:, None, :], corners)[:, 0, :]

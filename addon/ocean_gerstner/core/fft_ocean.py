@@ -191,8 +191,10 @@ class FFTOcean:
             self._multiplier_stacks[names] = m
         return m
 
-    def spectral_fields(self, t, names):
-        """Real N×N fields Σ m(k)·h̃(k,t)·e^{ik·x} for the named multipliers. On numpy 1.x,
+    def spectral_fields(self, t, names, rows_are_y=False):
+        """Real N×N fields Σ m(k)·h̃(k,t)·e^{ik·x} for the named multipliers, indexed [x, y]
+        (C-ordered on numpy 1.x), or with `rows_are_y` [y, x] (C-ordered there: Blender's pixel
+        order, no transposed copy for images). On numpy 1.x,
         fields go two at a time through one complex transform (its irfft pads every input to a
         full complex row, so a complex ifft2 of the same size costs no more and yields two
         fields); an odd one out, and every field on numpy ≥ 2 (whose irfft does not pad), takes
@@ -223,6 +225,7 @@ class FFTOcean:
                 groups += [("half", tuple(singles[:half]), ht), ("half", tuple(singles[half:]), ht)]
             else:
                 groups.append(("half", tuple(singles), ht))
+        groups = [g + (rows_are_y,) for g in groups]
         if self._threaded and len(groups) > 1:
             results = _executor().map(self._transform, groups)
         else:
@@ -233,17 +236,22 @@ class FFTOcean:
         return {name: out[name] for name in names}
 
     def _transform(self, work):
-        kind, what, spectrum = work
+        kind, what, spectrum, rows_are_y = work
         n = self.resolution
         if kind == "half":
             real = np.fft.irfft2(
                 self._half_multipliers(what) * spectrum, s=(n, n), axes=(-2, -1), norm="forward"
             )
-            return dict(zip(what, real, strict=True))
-        # kx (contiguous) first, then ky: numpy transposes into a C-ordered buffer for that last
-        # pass, so the result's transpose is C-ordered [x, y] and everything downstream streams.
-        z = np.fft.ifft(self._pair_multipliers(what) * spectrum, axis=-1, norm="forward")
-        z = np.fft.ifft(z, axis=-2, norm="forward").transpose(0, 2, 1)
+            return dict(zip(what, real.transpose(0, 2, 1) if rows_are_y else real, strict=True))
+        # [x, y]: kx (contiguous) first, then ky: numpy transposes into a C-ordered buffer for
+        # that last pass, so the result's transpose is C-ordered [x, y] and everything
+        # downstream streams. [y, x]: ky first, the last pass along kx leaves C-ordered [y, x].
+        z = self._pair_multipliers(what) * spectrum
+        if rows_are_y:
+            z = np.fft.ifft(np.fft.ifft(z, axis=-2, norm="forward"), axis=-1, norm="forward")
+        else:
+            z = np.fft.ifft(z, axis=-1, norm="forward")
+            z = np.fft.ifft(z, axis=-2, norm="forward").transpose(0, 2, 1)
         out = {}
         for (a, b), zi in zip(what, z, strict=True):
             out[a], out[b] = zi.real, zi.imag
