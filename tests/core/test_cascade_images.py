@@ -32,12 +32,16 @@ def test_images_hold_the_tile_fields_in_blender_pixel_order(ocean):
         assert a.dtype == b.dtype == np.float32 and a.flags.c_contiguous
 
 
-def test_rows_are_y_transforms_are_the_transposed_fields(ocean):
+@pytest.mark.parametrize("names", [("h", "dx", "h_x", "dy_y", "dx_y"), ("dy",)])
+def test_written_fields_are_the_spectral_fields_in_pixel_order(ocean, names):
+    """An odd one out (and a lone field) takes the irfft path; scales apply per field."""
     o = ocean.oceans[1]
-    names = ("h", "dx", "h_x", "dy_y", "dx_y")  # an odd one out takes the irfft path
-    xy, yx = o.spectral_fields(3.0, names), o.spectral_fields(3.0, names, rows_are_y=True)
-    for name in names:
-        np.testing.assert_allclose(yx[name], xy[name].T, rtol=0, atol=1e-12)
+    n = o.resolution
+    out = np.zeros((len(names), n, n))
+    o.write_fields(3.0, {name: (out[i], 0.5 + i) for i, name in enumerate(names)})
+    want = o.spectral_fields(3.0, names)
+    for i, name in enumerate(names):
+        np.testing.assert_allclose(out[i], (0.5 + i) * want[name].T, rtol=0, atol=1e-12)
 
 
 def _points(ocean, count=4000, seed=1):

@@ -2,9 +2,9 @@
 
 Images, per cascade c, float32 (N, N, 4) in Blender's pixel order (row j = y, column i = x;
 texel [j, i] is the tile node at (i, j)·L/N): A = (λDx, λDy, h, λ∂Dx/∂y), B = (∂h/∂x, ∂h/∂y,
-λ∂Dx/∂x, λ∂Dy/∂y). Each field goes from its transform straight into its channel (one strided
-pass, no per-field temporaries, no transposed copy), into buffers kept between frames, so a
-frame's upload is the foreach_set of a contiguous buffer.
+λ∂Dx/∂x, λ∂Dy/∂y). Each field goes from its transform straight into its channel
+(FFTOcean.write_fields: no transposed copy, no frame-sized temporaries kept alive) in buffers
+kept between frames, so a frame's upload is the foreach_set of a contiguous buffer.
 
 Displacement. The vertices are displaced on the CPU from image A's RGB, periodic bilinear like
 a texture lookup at rest/L + ½ texel: per cascade (and per copy of a blended cascade) four
@@ -34,17 +34,23 @@ class ImageFrames:
             (np.empty((n, n, 4), np.float32), np.empty((n, n, 4), np.float32))
             for n in ocean.resolutions
         ]
+        chop = ocean.params.choppiness
+        # Each field straight into its channel, λ on the D terms; pairs of consecutive names
+        # share a transform.
+        self._targets = [
+            {
+                name: (image[..., ch], chop if name.startswith("d") else 1.0)
+                for image, names in ((a, _A), (b, _B))
+                for ch, name in enumerate(names)
+            }
+            for a, b in self.buffers
+        ]
 
     def __call__(self, t):
         """[(A, B)] of every cascade at time t (s); the same arrays every call."""
         t = checks.time(t)
-        chop = self.ocean.params.choppiness
-        for o, (a, b) in zip(self.ocean.oceans, self.buffers, strict=True):
-            f = o.spectral_fields(t, _A + _B, rows_are_y=True)
-            for image, names in ((a, _A), (b, _B)):
-                for ch, name in enumerate(names):
-                    scale = chop if name.startswith("d") else 1.0
-                    np.multiply(f[name], scale, out=image[..., ch], casting="same_kind")
+        for o, targets in zip(self.ocean.oceans, self._targets, strict=True):
+            o.write_fields(t, targets)
         return self.buffers
 
 

@@ -29,6 +29,7 @@ _pool_lock = threading.Lock()
 # numpy 1.x irfft pads its input to a full complex row (an N×N complex copy per field), so there
 # one complex ifft2 per PAIR of real fields is cheaper; numpy 2's pocketfft does not pad.
 _PACK_PAIRS = np.lib.NumpyVersion(np.__version__) < "2.0.0"
+_BLOCK_BYTES = 64 * 2**10  # write_fields' transform blocks: below glibc's mmap threshold
 
 
 def _executor():
@@ -124,6 +125,7 @@ class FFTOcean:
         self._omega_unique, index = np.unique(self._omega, return_inverse=True)
         self._omega_index_t = np.ascontiguousarray(index.reshape(self._omega.shape).T)
         self._multiplier_stacks = {}  # names or pairs -> their multiplier stack, on first use
+        self._pair_work = {}  # pair -> write_fields' kept (N, N) buffer
         self._threaded = n * n >= _THREADED_CELLS and (os.cpu_count() or 1) > 1
 
     @property
@@ -191,10 +193,8 @@ class FFTOcean:
             self._multiplier_stacks[names] = m
         return m
 
-    def spectral_fields(self, t, names, rows_are_y=False):
-        """Real N×N fields Σ m(k)·h̃(k,t)·e^{ik·x} for the named multipliers, indexed [x, y]
-        (C-ordered on numpy 1.x), or with `rows_are_y` [y, x] (C-ordered there: Blender's pixel
-        order, no transposed copy for images). On numpy 1.x,
+    def spectral_fields(self, t, names):
+        """Real N×N fields Σ m(k)·h̃(k,t)·e^{ik·x} for the named multipliers. On numpy 1.x,
         fields go two at a time through one complex transform (its irfft pads every input to a
         full complex row, so a complex ifft2 of the same size costs no more and yields two
         fields); an odd one out, and every field on numpy ≥ 2 (whose irfft does not pad), takes
@@ -225,7 +225,6 @@ class FFTOcean:
                 groups += [("half", tuple(singles[:half]), ht), ("half", tuple(singles[half:]), ht)]
             else:
                 groups.append(("half", tuple(singles), ht))
-        groups = [g + (rows_are_y,) for g in groups]
         if self._threaded and len(groups) > 1:
             results = _executor().map(self._transform, groups)
         else:
@@ -236,26 +235,83 @@ class FFTOcean:
         return {name: out[name] for name in names}
 
     def _transform(self, work):
-        kind, what, spectrum, rows_are_y = work
+        kind, what, spectrum = work
         n = self.resolution
         if kind == "half":
             real = np.fft.irfft2(
                 self._half_multipliers(what) * spectrum, s=(n, n), axes=(-2, -1), norm="forward"
             )
-            return dict(zip(what, real.transpose(0, 2, 1) if rows_are_y else real, strict=True))
-        # [x, y]: kx (contiguous) first, then ky: numpy transposes into a C-ordered buffer for
-        # that last pass, so the result's transpose is C-ordered [x, y] and everything
-        # downstream streams. [y, x]: ky first, the last pass along kx leaves C-ordered [y, x].
-        z = self._pair_multipliers(what) * spectrum
-        if rows_are_y:
-            z = np.fft.ifft(np.fft.ifft(z, axis=-2, norm="forward"), axis=-1, norm="forward")
-        else:
-            z = np.fft.ifft(z, axis=-1, norm="forward")
-            z = np.fft.ifft(z, axis=-2, norm="forward").transpose(0, 2, 1)
+            return dict(zip(what, real, strict=True))
+        # kx (contiguous) first, then ky: numpy transposes into a C-ordered buffer for that last
+        # pass, so the result's transpose is C-ordered [x, y] and everything downstream streams.
+        z = np.fft.ifft(self._pair_multipliers(what) * spectrum, axis=-1, norm="forward")
+        z = np.fft.ifft(z, axis=-2, norm="forward").transpose(0, 2, 1)
         out = {}
         for (a, b), zi in zip(what, z, strict=True):
             out[a], out[b] = zi.real, zi.imag
         return out
+
+    def write_fields(self, t, targets):
+        """Write the real fields Σ m(k)·h̃(k,t)·e^{ik·x} named by `targets` {name: (out, scale)}
+        at time t: out[y, x] = scale·field, `out` any (N, N) float array or view (an image's
+        channel: Blender's pixel order). As spectral_fields, two fields per complex transform on
+        numpy 1.x, on two threads with two cores; but each pair is transformed in blocks of
+        rows (kx pass) into a kept buffer, then in blocks of columns (ky pass) straight into
+        the targets. numpy 1.x's FFT has no `out`: whole-grid results are fresh allocations
+        of a size glibc maps anew every time (256²: ~3 k page faults, about half the frame);
+        blocks of ≤ _BLOCK_BYTES come from the heap. Bit-identical to the whole-grid
+        transform."""
+        t = checks.time(t)
+        names = list(targets)
+        n = self.resolution
+        ht_t = self._spectrum_t(t)
+        pairs = []
+        if _PACK_PAIRS and len(names) > 1:
+            pairs = [(names[i], names[i + 1]) for i in range(0, len(names) - 1, 2)]
+            full_t = self._full_t(ht_t)
+        singles = names[2 * len(pairs) :]
+        ht = np.ascontiguousarray(ht_t.T) if singles else None
+        rows = max(1, _BLOCK_BYTES // (16 * n))
+
+        def put(name, field, cols=slice(None)):
+            out, scale = targets[name]
+            np.multiply(field, scale, out=out[:, cols], casting="same_kind")
+
+        def pair(names_ab):
+            m = self._pair_multipliers((names_ab,))[0]
+            work = self._pair_work.get(names_ab)
+            if work is None:
+                # Rows (ky) without a kept mode transform to zero: zeroed once, then skipped
+                # (a cascade's band ends on ring 31 of its 128 grid: half its rows).
+                half = np.any((self._cos_coef_t != 0) | (self._sin_coef_t != 0), axis=1)
+                live = np.flatnonzero(np.concatenate([half, half[n // 2 - 1 : 0 : -1]]))
+                starts = np.unique(live // rows) * rows
+                work = self._pair_work[names_ab] = (np.zeros((n, n), np.complex128), starts)
+            work, starts = work
+            for r in starts:
+                b = slice(r, r + rows)
+                work[b] = np.fft.ifft(m[b] * full_t[b], axis=1, norm="forward")
+            for c in range(0, n, rows):
+                b = slice(c, c + rows)
+                z = np.fft.ifft(work[:, b], axis=0, norm="forward")
+                put(names_ab[0], z.real, b)
+                put(names_ab[1], z.imag, b)
+
+        def single(name):
+            m = self._half_multipliers((name,))[0]
+            put(name, np.fft.irfft2(m * ht, s=(n, n), norm="forward").T)
+
+        jobs = [(pair, p) for p in pairs] + [(single, s) for s in singles]
+
+        def run(batch):
+            for fn, arg in batch:
+                fn(arg)
+
+        if self._threaded and len(jobs) > 1:
+            half = (len(jobs) + 1) // 2
+            list(_executor().map(run, (jobs[:half], jobs[half:])))
+        else:
+            run(jobs)
 
     def evaluate(self, t, fields=FIELDS, dtype=np.float64):
         """Fields on the tile's grid at time t (seconds): "displacement" (N, N, 3) metres,
