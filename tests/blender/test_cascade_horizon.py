@@ -92,6 +92,32 @@ def test_the_displacement_matches_the_core_sampler(scene):
         np.testing.assert_allclose(px["B"], want_b, atol=1e-5)
 
 
+def test_the_shader_s_foam_threshold_is_the_one_for_monahan_s_whitecaps(scene):
+    """The foam the material draws starts at CascadeOcean.whitecap_threshold (the threshold that
+    covers W(U10)), not at the per-vertex models' Threshold setting."""
+    import bpy
+
+    from ocean_gerstner.core import foam
+
+    obj = _add()
+    obj.ocean_gerstner.foam_threshold = 0.5  # ignored by FFT Cascades
+    scene.frame_set(2)
+    group = bpy.data.node_groups[f"{obj.name} Cascade Surface"]
+    (ramp,) = [
+        n
+        for n in group.nodes
+        if n.bl_idname == "ShaderNodeMath"
+        and n.operation == "DIVIDE"
+        and n.inputs[1].default_value == pytest.approx(foam.SOFTNESS)
+    ]
+    start = ramp.inputs[0].links[0].from_node  # threshold − J
+    assert start.operation == "SUBTRACT"
+    assert start.inputs[0].default_value == pytest.approx(
+        _engine(obj).whitecap_threshold(), abs=1e-6
+    )
+    assert 0.9 < start.inputs[0].default_value < 1.0  # 10 m/s: W ≈ 1 % (core test: 0.93-0.96)
+
+
 def test_the_evaluated_surface_has_no_crack_and_reaches_the_horizon(scene):
     """Displacement moves vertices only: every edge of the displaced mesh still joins two faces
     except on the rim, which lies at the reach (≥ 20 km, past sqrt(2Rh))."""

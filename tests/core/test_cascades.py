@@ -283,6 +283,37 @@ def test_foam_comes_from_the_summed_jacobian():
     assert isinstance(history, foam.FoamHistory)
 
 
+def _monahan(u10):
+    """Whitecap coverage of Monahan & O'Muircheartaigh (1980): W = 3.84e-6 · U10^3.41."""
+    return 3.84e-6 * u10**3.41
+
+
+@pytest.mark.parametrize("u10", [5.0, 10.0, 15.0, 20.0, 25.0])
+def test_foam_covers_monahan_s_whitecap_fraction_at_every_wind(u10):
+    """With its wind's threshold the sea's instantaneous foam (coverage ≥ ½, what the material
+    shows as white) covers W(U10) within a factor 1.5, measured on points and at times the
+    calibration never saw; a fixed threshold (the moderate sea's 0.93) falls short of it from
+    15 m/s on."""
+    p = _with(PARAMS["jonswap_deep"], wind_speed=u10, fetch=800e3, choppiness=1.0, seed=3)
+    o = CascadeOcean(p, resolutions=(128, 128, 128))
+    threshold = o.whitecap_threshold()
+    pts = np.random.default_rng(11).uniform(-1.5, 1.5, (40000, 2)) * o.sizes[0]
+    sampler = o.sampler(pts)
+    jac = np.concatenate([sampler.evaluate(t, ("jacobian",))["jacobian"] for t in (7, 23, 90)])
+    white = np.mean(foam.coverage(jac, threshold) >= 0.5)
+    assert 1 / 1.5 < white / _monahan(u10) < 1.5, (white, _monahan(u10))
+    if u10 >= 15.0:  # W grows like U10^3.4, a fixed threshold's foam far more slowly
+        assert np.mean(foam.coverage(jac, 0.93) >= 0.5) < _monahan(u10) / 1.5
+
+
+def test_whitecap_fraction_is_monahan_s_law_capped_at_one():
+    for u in (3.0, 10.0, 25.0):
+        assert foam.whitecap_fraction(u) == pytest.approx(_monahan(u), rel=1e-12)
+    assert foam.whitecap_fraction(60.0) == 1.0
+    with pytest.raises(ValueError, match=r"wind_speed = -1\.0 is outside the allowed range"):
+        foam.whitecap_fraction(-1.0)
+
+
 def test_bilinear_sampling_is_each_tile_at_its_nodes():
     # One cascade, no blend: at its grid nodes the sampler returns the tile's own fields.
     p = _with(PARAMS["jonswap_deep"], choppiness=1.2)

@@ -122,7 +122,12 @@ class _Foam:
         layout = self.layout
         layout.use_property_split = True
         layout.enabled = s.foam_enabled
-        layout.prop(s, "foam_threshold")
+        textured = translate.model_of(s).textured
+        row = layout.row()
+        row.enabled = not textured  # FFT Cascades take their threshold from the wind
+        row.prop(s, "foam_threshold")
+        if textured:
+            layout.label(text="Threshold from the wind: Monahan's whitecap coverage")
         layout.prop(s, "foam_decay_time")
         col = layout.column()
         col.enabled = translate.model_of(s).tiled  # the tile's foam is what the image holds

@@ -60,7 +60,7 @@ import math
 
 import numpy as np
 
-from . import checks, dispersion, foam, phase, spectra
+from . import checks, dispersion, foam, phase, ranges, spectra
 from .fft_ocean import DEFAULT_MEMORY_BUDGET, FFTOcean, unit_vectors
 from .fft_ocean import estimate_memory as tile_memory
 from .params import MAX_RESOLUTION, MIN_RESOLUTION, OceanParams
@@ -70,6 +70,7 @@ MAX_CASCADES = 4
 DEFAULT_COUNT = 3
 _PHI = (1.0 + math.sqrt(5.0)) / 2.0
 SIZE_RATIOS = (2.0 + _PHI, 3.0 + 1.0 / math.sqrt(2.0), 1.0 + math.sqrt(6.0))
+WHITECAP_SAMPLES = 2**15  # points per time of whitecap_threshold's J quantile
 BAND_RINGS = 8.4  # ν: a cascade's band starts on ring ν of its lattice (module docstring)
 PEAK_WAVELENGTHS = 8.0  # the largest tile spans at least this many peak wavelengths
 LONG_WAVE_SHARE = 0.10  # default energy share of the largest tile (the flank below the peak)
@@ -257,6 +258,7 @@ class CascadeOcean:
             )
         )
         self.memory_budget = memory_budget
+        self._cache = {}
         self._blend = tuple(
             self._blend_parameters(c) if (decorrelate and c > 0) else None for c in range(count)
         )
@@ -376,6 +378,25 @@ class CascadeOcean:
         """The summed fields at (M, 2) rest points (each tile sampled periodically): see
         CascadeSampler.evaluate; keyword arguments go to sampler()."""
         return self.sampler(points_xy, **kwargs).evaluate(t, fields, dtype)
+
+    def whitecap_threshold(self, softness=foam.SOFTNESS):
+        """The foam threshold (on J) at which the sea's instantaneous foam covers Monahan's
+        whitecap fraction W(U10) (foam.whitecap_fraction): the share of the surface with
+        coverage ≥ ½, i.e. J ≤ threshold − softness/2, is W. Measured on the summed surface
+        (every cascade shown, as near the camera) at WHITECAP_SAMPLES points spread over the
+        largest tile at two times; cached. A fixed threshold cannot follow W: the resolved
+        Jacobian's spread grows with the slope variance, about linearly in U10, while W grows
+        like U10^3.4."""
+        softness = ranges.check("foam_softness", softness, "softness")
+        key = ("whitecap", softness)
+        if key not in self._cache:
+            rng = np.random.default_rng([self.params.seed, 9])
+            pts = rng.uniform(0.0, self.sizes[0], (WHITECAP_SAMPLES, 2))
+            sampler = self.sampler(pts)
+            j = np.concatenate([sampler.evaluate(t, ("jacobian",))["jacobian"] for t in (0, 61.8)])
+            w = foam.whitecap_fraction(self.params.wind_speed)
+            self._cache[key] = float(np.quantile(j, w)) + softness / 2.0
+        return self._cache[key]
 
     def foam_history(self, sampler, threshold=0.4, softness=0.3, decay_time=2.0):
         """Persistent foam at a sampler's points, from the summed Jacobian."""

@@ -32,6 +32,13 @@ def coverage(jacobian, threshold=THRESHOLD, softness=SOFTNESS):
     return np.clip((threshold - j) / softness, 0.0, 1.0)
 
 
+def whitecap_fraction(wind_speed):
+    """Monahan & O'Muircheartaigh's (1980) whitecap coverage W = 3.84·10⁻⁶·U10^3.41 (fraction
+    of the sea surface, U10 in m/s; ≈ 1 % at 10 m/s, 22 % at 25 m/s), capped at 1."""
+    u = ranges.check("wind_speed", wind_speed)
+    return min(1.0, 3.84e-6 * u**3.41)
+
+
 class FoamHistory:
     """Persistent foam: foam(t) = max(c(t), max_j c(t_j)·exp(−(t − t_j)/τ)) over lattice times
     t_j = (⌊t/Δ⌋ − j)·Δ within 3τ before t, c = coverage of J. `jacobian_at(t)` gives J on the
