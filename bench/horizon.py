@@ -4,9 +4,10 @@ scene (bench/blender_side.py's method: the oceans not being timed are hidden, ti
 alternating blocks of consecutive frames).
 
 Rows: our single 256² FFT tile on a 257² grid (normals + chop, no foam); the modifier at
-resolution 16 (256²); the default three cascades to the horizon at the viewport's grids
-(128², 128², 128²) and the render's (128², 128², 256²), each reaching 20 km and 1 km (the
-growth with the sea's extent). The scene camera renders 1920×1080. Standalone:
+resolution 16 (256²); the default three cascades to the horizon at the default preset's grids,
+viewport and render alike (128², 128², 128²; FFT Cascades render at the viewport's), and with
+a 256² last cascade (Viewport Resolution 256, as the storm preset), each reaching 20 km and 1 km
+(the growth with the sea's extent). The scene camera renders 1920×1080. Standalone:
 `PYTHONPATH=addon python -m bench.horizon [--quick]`.
 """
 

@@ -12,8 +12,9 @@ from .core import OceanParams, loop, models
 
 
 def ocean_params(s, render=False):
-    """OceanParams of the settings (the render FFT resolution with render=True); raises the
-    core's ValueError on bad values."""
+    """OceanParams of the settings (the render FFT resolution with render=True, for models that
+    render finer); raises the core's ValueError on bad values."""
+    finer = render and model_of(s).finer_render
     return _params(
         s.spectrum,
         float(s.wind_speed),
@@ -23,7 +24,7 @@ def ocean_params(s, render=False):
         s.spreading,
         float(s.swell),
         float(s.tile_size),
-        int(s.render_resolution if render else s.resolution),
+        int(s.render_resolution if finer else s.resolution),
         float(s.choppiness),
         int(s.seed),
         s.jonswap_normalisation,

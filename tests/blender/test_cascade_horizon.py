@@ -118,6 +118,20 @@ def test_the_shader_s_foam_threshold_is_the_one_for_monahan_s_whitecaps(scene):
     assert 0.9 < start.inputs[0].default_value < 1.0  # 10 m/s: W ≈ 1 % (core test: 0.93-0.96)
 
 
+def test_renders_use_the_viewport_grids_and_fft_keeps_its_render_resolution(scene, monkeypatch):
+    from ocean_gerstner import translate
+    from ocean_gerstner.blender import runtime
+
+    obj = _add()
+    s = obj.ocean_gerstner
+    assert (s.resolution, s.render_resolution) == ("128", "256")  # the moderate sea's
+    monkeypatch.setattr(runtime.flags, "rendering", True)
+    scene.frame_set(2)
+    assert _engine(obj).resolutions == (128, 128, 128)
+    s.model = "FFT"
+    assert translate.ocean_params(s, render=True).resolution == 256
+
+
 def test_the_evaluated_surface_has_no_crack_and_reaches_the_horizon(scene):
     """Displacement moves vertices only: every edge of the displaced mesh still joins two faces
     except on the rim, which lies at the reach (≥ 20 km, past sqrt(2Rh))."""

@@ -70,7 +70,9 @@ class _Main:
         sub.enabled = not s.use_tolerance  # Auto Detail chooses these
         if "resolution" in reads:
             sub.prop(s, "resolution", text="Resolution Viewport")
-            sub.prop(s, "render_resolution", text="Render")
+            row = sub.row()
+            row.enabled = translate.model_of(s).finer_render  # FFT Cascades: the viewport's
+            row.prop(s, "render_resolution", text="Render")
         if "wave_count" in reads:
             sub.prop(s, "wave_count")
         if "steepness" in reads:

@@ -49,6 +49,7 @@ class WaveModel:
     settings = frozenset()  # the settings it reads besides mesh, time and foam
     tiled = False  # evaluates a periodic tile, returned as evaluate()["tile"]
     textured = False  # drawn on the horizon mesh from per-frame images (blender/horizon_mesh.py)
+    finer_render = True  # renders use the render resolution (False: the viewport's detail)
     options = ()  # settings beyond OceanParams that choose_detail takes as keywords
 
     def __init__(self, detail, steepness):
@@ -381,6 +382,10 @@ class CascadeModel(WaveModel):
     settings = SPECTRUM_SETTINGS | {"choppiness", "resolution", "cascade_count", "cascade_size"}
     options = ("cascade_count", "cascade_size")
     textured = True
+    # The render grid of the last cascade would only move close-range slope from the roughness
+    # into its textures (moderate sea, 128² → 256²: Hs +0.06 %, resolved mss 17 → 21 % of
+    # Cox–Munk's; the mesh keeps the 128² spacing) for 1.6–1.8× the frame cost (bench/horizon.py).
+    finer_render = False
 
     def __init__(self, detail, steepness):
         super().__init__(detail, steepness)
