@@ -65,42 +65,50 @@ def _vertex_count(obj):
 
 
 def run(log=print, quick=False):
+    """Per ocean: the median frame over all blocks; its ratios to the single tile and the
+    modifier and the growth with extent as medians over rounds of the ratio of block medians
+    within one round (each round times every ocean once, alternately forwards and backwards):
+    on a shared machine the load drifts between rounds, paired ratios cancel most of it."""
     blender_side._register()
     scene, oceans = _scene()
-    blocks, per_block = (2, 2) if quick else (5, 6)
+    blocks, per_block = (2, 2) if quick else (12, 6)
     samples = {k: [] for k in oceans}
+    rounds = {k: [] for k in oceans}  # block medians, one per round
     counts = {}
     frame = 2
     everything = list(oceans.values())
-    for _ in range(blocks):
-        for key, obj in oceans.items():
+    for r in range(blocks):
+        for key in list(oceans) if r % 2 == 0 else list(oceans)[::-1]:
+            obj = oceans[key]
             s, frame = blender_side._time_frames(
                 scene, obj, [o for o in everything if o is not obj], frame, per_block
             )
             samples[key] += s
+            rounds[key].append(float(np.median(s)))
             counts.setdefault(key, _vertex_count(obj))
-    base = 1e3 * float(np.median(samples["single 256² tile (257² vertices)"]))
-    modifier = 1e3 * float(np.median(samples["Ocean modifier r=16 (256²)"]))
+
+    def paired(a, b):
+        return float(np.median(np.divide(rounds[a], rounds[b])))
+
+    single, modifier = "single 256² tile (257² vertices)", "Ocean modifier r=16 (256²)"
     rows = []
     for key in oceans:
         ms = 1e3 * float(np.median(samples[key]))
-        rows.append(
-            {
-                "ocean": key,
-                "ms": ms,
-                "vertices": counts[key],
-                "vs_single_tile": ms / base,
-                "vs_modifier": ms / modifier,
-            }
-        )
+        row = {
+            "ocean": key,
+            "ms": ms,
+            "vertices": counts[key],
+            "vs_single_tile": paired(key, single),
+            "vs_modifier": paired(key, modifier),
+        }
+        rows.append(row)
         log(
-            f"  {key}: {ms:.2f} ms, {counts[key]} vertices, {ms / base:.2f}× the single tile, "
-            f"{ms / modifier:.2f}× the modifier"
+            f"  {key}: {ms:.2f} ms, {counts[key]} vertices, {row['vs_single_tile']:.2f}× the "
+            f"single tile, {row['vs_modifier']:.2f}× the modifier"
         )
-    by = {r["ocean"]: r["ms"] for r in rows}
     for grids in ("128/128/128", "128/128/256"):
-        far, near = by[f"cascades {grids}, 20 km"], by[f"cascades {grids}, 1 km"]
-        log(f"  growth 1 km → 20 km ({grids}): {100 * (far / near - 1):+.1f} %")
+        growth = paired(f"cascades {grids}, 20 km", f"cascades {grids}, 1 km") - 1
+        log(f"  growth 1 km → 20 km ({grids}): {100 * growth:+.1f} %")
     return rows
 
 
