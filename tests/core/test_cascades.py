@@ -306,6 +306,16 @@ def test_foam_covers_monahan_s_whitecap_fraction_at_every_wind(u10):
         assert np.mean(foam.coverage(jac, 0.93) >= 0.5) < _monahan(u10) / 1.5
 
 
+@pytest.mark.parametrize("changes", [{"choppiness": 0.0}, {"wind_speed": 0.0}])
+def test_a_sea_without_compression_gets_no_foam(changes):
+    """No chop (or no waves): J ≡ 1 everywhere, nothing breaks, whatever W says."""
+    o = CascadeOcean(_with(PARAMS["jonswap_deep"], **changes), resolutions=(64, 64, 64))
+    pts = np.random.default_rng(4).uniform(0, o.sizes[0], (2000, 2))
+    jac = o.sample(pts, 5.0, ("jacobian",))["jacobian"]
+    np.testing.assert_allclose(jac, 1.0, atol=1e-12)
+    assert foam.coverage(jac, o.whitecap_threshold()).max() == 0.0
+
+
 def test_whitecap_fraction_is_monahan_s_law_capped_at_one():
     for u in (3.0, 10.0, 25.0):
         assert foam.whitecap_fraction(u) == pytest.approx(_monahan(u), rel=1e-12)

@@ -384,9 +384,11 @@ class CascadeOcean:
         whitecap fraction W(U10) (foam.whitecap_fraction): the share of the surface with
         coverage ≥ ½, i.e. J ≤ threshold − softness/2, is W. Measured on the summed surface
         (every cascade shown, as near the camera) at WHITECAP_SAMPLES points spread over the
-        largest tile at two times; cached. A fixed threshold cannot follow W: the resolved
-        Jacobian's spread grows with the slope variance, about linearly in U10, while W grows
-        like U10^3.4."""
+        largest tile at two times; cached. A fixed threshold cannot follow W: the tiles scale
+        with the peak wavelength, so the resolved slope variance, and with it the Jacobian's
+        spread, hardly changes with the wind (≈ 0.009 at 10 and at 25 m/s), while W grows like
+        U10^3.4. A sea with nothing to compress (calm, or no chop: J ≡ 1) gets the lowest
+        threshold, no foam."""
         softness = ranges.check("foam_softness", softness, "softness")
         key = ("whitecap", softness)
         if key not in self._cache:
@@ -395,7 +397,11 @@ class CascadeOcean:
             sampler = self.sampler(pts)
             j = np.concatenate([sampler.evaluate(t, ("jacobian",))["jacobian"] for t in (0, 61.8)])
             w = foam.whitecap_fraction(self.params.wind_speed)
-            self._cache[key] = float(np.quantile(j, w)) + softness / 2.0
+            half = float(np.quantile(j, w))
+            if np.mean(j <= half) > 2.0 * w + 1e-3:  # ties: no spread to put a threshold in
+                self._cache[key] = ranges.RANGES["foam_threshold"].low
+            else:
+                self._cache[key] = half + softness / 2.0
         return self._cache[key]
 
     def foam_history(self, sampler, threshold=0.4, softness=0.3, decay_time=2.0):
