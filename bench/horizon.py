@@ -1,11 +1,13 @@
-"""The sea to the horizon (FFT Cascades on the horizon mesh) against today's single tile and
-Blender's Ocean modifier, in one bpy process and one scene (bench/blender_side.py's method:
-the oceans not being timed are hidden, timed in alternating blocks of consecutive frames).
+"""The sea to the horizon (FFT Cascades on the horizon mesh: images, and vertex positions read
+from them) against today's single tile and Blender's Ocean modifier, in one bpy process and one
+scene (bench/blender_side.py's method: the oceans not being timed are hidden, timed in
+alternating blocks of consecutive frames).
 
 Rows: our single 256² FFT tile on a 257² grid (normals + chop, no foam); the modifier at
-resolution 16 (256²); the default three cascades to the horizon at the viewport's grids
-(128², 128², 128²) and the render's (128², 128², 256²), each reaching 20 km and 1 km (the
-growth with the sea's extent). The scene camera renders 1920×1080. Standalone:
+resolution 16 (256²); the default three cascades to the horizon at the default preset's grids,
+viewport and render alike (128², 128², 128²; FFT Cascades render at the viewport's), and with
+a 256² last cascade (Viewport Resolution 256, as the storm preset), each reaching 20 km and 1 km
+(the growth with the sea's extent). The scene camera renders 1920×1080. Standalone:
 `PYTHONPATH=addon python -m bench.horizon [--quick]`.
 """
 
@@ -63,42 +65,50 @@ def _vertex_count(obj):
 
 
 def run(log=print, quick=False):
+    """Per ocean: the median frame over all blocks; its ratios to the single tile and the
+    modifier and the growth with extent as medians over rounds of the ratio of block medians
+    within one round (each round times every ocean once, alternately forwards and backwards):
+    on a shared machine the load drifts between rounds, paired ratios cancel most of it."""
     blender_side._register()
     scene, oceans = _scene()
-    blocks, per_block = (2, 2) if quick else (5, 6)
+    blocks, per_block = (2, 2) if quick else (12, 6)
     samples = {k: [] for k in oceans}
+    rounds = {k: [] for k in oceans}  # block medians, one per round
     counts = {}
     frame = 2
     everything = list(oceans.values())
-    for _ in range(blocks):
-        for key, obj in oceans.items():
+    for r in range(blocks):
+        for key in list(oceans) if r % 2 == 0 else list(oceans)[::-1]:
+            obj = oceans[key]
             s, frame = blender_side._time_frames(
                 scene, obj, [o for o in everything if o is not obj], frame, per_block
             )
             samples[key] += s
+            rounds[key].append(float(np.median(s)))
             counts.setdefault(key, _vertex_count(obj))
-    base = 1e3 * float(np.median(samples["single 256² tile (257² vertices)"]))
-    modifier = 1e3 * float(np.median(samples["Ocean modifier r=16 (256²)"]))
+
+    def paired(a, b):
+        return float(np.median(np.divide(rounds[a], rounds[b])))
+
+    single, modifier = "single 256² tile (257² vertices)", "Ocean modifier r=16 (256²)"
     rows = []
     for key in oceans:
         ms = 1e3 * float(np.median(samples[key]))
-        rows.append(
-            {
-                "ocean": key,
-                "ms": ms,
-                "vertices": counts[key],
-                "vs_single_tile": ms / base,
-                "vs_modifier": ms / modifier,
-            }
-        )
+        row = {
+            "ocean": key,
+            "ms": ms,
+            "vertices": counts[key],
+            "vs_single_tile": paired(key, single),
+            "vs_modifier": paired(key, modifier),
+        }
+        rows.append(row)
         log(
-            f"  {key}: {ms:.2f} ms, {counts[key]} vertices, {ms / base:.2f}× the single tile, "
-            f"{ms / modifier:.2f}× the modifier"
+            f"  {key}: {ms:.2f} ms, {counts[key]} vertices, {row['vs_single_tile']:.2f}× the "
+            f"single tile, {row['vs_modifier']:.2f}× the modifier"
         )
-    by = {r["ocean"]: r["ms"] for r in rows}
     for grids in ("128/128/128", "128/128/256"):
-        far, near = by[f"cascades {grids}, 20 km"], by[f"cascades {grids}, 1 km"]
-        log(f"  growth 1 km → 20 km ({grids}): {100 * (far / near - 1):+.1f} %")
+        growth = paired(f"cascades {grids}, 20 km", f"cascades {grids}, 1 km") - 1
+        log(f"  growth 1 km → 20 km ({grids}): {100 * growth:+.1f} %")
     return rows
 
 

@@ -70,7 +70,9 @@ class _Main:
         sub.enabled = not s.use_tolerance  # Auto Detail chooses these
         if "resolution" in reads:
             sub.prop(s, "resolution", text="Resolution Viewport")
-            sub.prop(s, "render_resolution", text="Render")
+            row = sub.row()
+            row.enabled = translate.model_of(s).finer_render  # FFT Cascades: the viewport's
+            row.prop(s, "render_resolution", text="Render")
         if "wave_count" in reads:
             sub.prop(s, "wave_count")
         if "steepness" in reads:
@@ -122,7 +124,12 @@ class _Foam:
         layout = self.layout
         layout.use_property_split = True
         layout.enabled = s.foam_enabled
-        layout.prop(s, "foam_threshold")
+        textured = translate.model_of(s).textured
+        row = layout.row()
+        row.enabled = not textured  # FFT Cascades take their threshold from the wind
+        row.prop(s, "foam_threshold")
+        if textured:
+            layout.label(text="Threshold from the wind: Monahan's whitecap coverage")
         layout.prop(s, "foam_decay_time")
         col = layout.column()
         col.enabled = translate.model_of(s).tiled  # the tile's foam is what the image holds

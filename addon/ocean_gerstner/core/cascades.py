@@ -60,7 +60,7 @@ import math
 
 import numpy as np
 
-from . import checks, dispersion, foam, phase, spectra
+from . import checks, dispersion, foam, phase, ranges, spectra
 from .fft_ocean import DEFAULT_MEMORY_BUDGET, FFTOcean, unit_vectors
 from .fft_ocean import estimate_memory as tile_memory
 from .params import MAX_RESOLUTION, MIN_RESOLUTION, OceanParams
@@ -70,6 +70,7 @@ MAX_CASCADES = 4
 DEFAULT_COUNT = 3
 _PHI = (1.0 + math.sqrt(5.0)) / 2.0
 SIZE_RATIOS = (2.0 + _PHI, 3.0 + 1.0 / math.sqrt(2.0), 1.0 + math.sqrt(6.0))
+WHITECAP_SAMPLES = 2**15  # points per time of whitecap_threshold's J quantile
 BAND_RINGS = 8.4  # ν: a cascade's band starts on ring ν of its lattice (module docstring)
 PEAK_WAVELENGTHS = 8.0  # the largest tile spans at least this many peak wavelengths
 LONG_WAVE_SHARE = 0.10  # default energy share of the largest tile (the flank below the peak)
@@ -257,6 +258,7 @@ class CascadeOcean:
             )
         )
         self.memory_budget = memory_budget
+        self._cache = {}
         self._blend = tuple(
             self._blend_parameters(c) if (decorrelate and c > 0) else None for c in range(count)
         )
@@ -377,6 +379,31 @@ class CascadeOcean:
         CascadeSampler.evaluate; keyword arguments go to sampler()."""
         return self.sampler(points_xy, **kwargs).evaluate(t, fields, dtype)
 
+    def whitecap_threshold(self, softness=foam.SOFTNESS):
+        """The foam threshold (on J) at which the sea's instantaneous foam covers Monahan's
+        whitecap fraction W(U10) (foam.whitecap_fraction): the share of the surface with
+        coverage ≥ ½, i.e. J ≤ threshold − softness/2, is W. Measured on the summed surface
+        (every cascade shown, as near the camera) at WHITECAP_SAMPLES points spread over the
+        largest tile at two times; cached. A fixed threshold cannot follow W: the tiles scale
+        with the peak wavelength, so the resolved slope variance, and with it the Jacobian's
+        spread, hardly changes with the wind (≈ 0.009 at 10 and at 25 m/s), while W grows like
+        U10^3.4. A sea with nothing to compress (calm, or no chop: J ≡ 1) gets the lowest
+        threshold, no foam."""
+        softness = ranges.check("foam_softness", softness, "softness")
+        key = ("whitecap", softness)
+        if key not in self._cache:
+            rng = np.random.default_rng([self.params.seed, 9])
+            pts = rng.uniform(0.0, self.sizes[0], (WHITECAP_SAMPLES, 2))
+            sampler = self.sampler(pts)
+            j = np.concatenate([sampler.evaluate(t, ("jacobian",))["jacobian"] for t in (0, 61.8)])
+            w = foam.whitecap_fraction(self.params.wind_speed)
+            half = float(np.quantile(j, w))
+            if np.mean(j <= half) > 2.0 * w + 1e-3:  # ties: no spread to put a threshold in
+                self._cache[key] = ranges.RANGES["foam_threshold"].low
+            else:
+                self._cache[key] = half + softness / 2.0
+        return self._cache[key]
+
     def foam_history(self, sampler, threshold=0.4, softness=0.3, decay_time=2.0):
         """Persistent foam at a sampler's points, from the summed Jacobian."""
 
@@ -485,7 +512,7 @@ class CascadeSampler:
 
     def _gather(self, ocean, points):
         if self.interpolation == "bilinear":
-            return _Bilinear(points, ocean.tile_size, ocean.resolution)
+            return BilinearGather(points, ocean.tile_size, ocean.resolution)
         kx, ky, _, _, omega = (np.asarray(a) for a in ocean.modes)
         live = omega > 0  # the modes the cascade keeps (ω = 0 marks dropped ones)
         k = np.stack([kx[live], ky[live]], axis=-1)
@@ -498,7 +525,7 @@ class CascadeSampler:
         points]: one transform (or one set of mode coefficients) serves both copies."""
         chop = self.ocean.params.choppiness
         scale = np.array([chop if n.startswith("d") else 1.0 for n in names])
-        if isinstance(gathers[0], _Bilinear):
+        if isinstance(gathers[0], BilinearGather):
             f = ocean.spectral_fields(t, names)
             n = ocean.resolution
             stack = np.empty((n * n, len(names)))
@@ -594,12 +621,14 @@ def _tile_terms(names, vals, weights):
     return out
 
 
-class _Bilinear:
+class BilinearGather:
     """Periodic bilinear gather of (N², F) tile stacks at (M, 2) rest points; node [i, j] rests
-    at (i, j)·L/N (GridSampler's convention). One (M, 4, F) take and a batched 4-term product:
-    about 3× faster than four separate corner gathers."""
+    at (i, j)·L/N (GridSampler's convention). The stack's rows are [x, y] (row i·N + j), or with
+    `rows_are_y` Blender's pixel order (row j·N + i). One (M, 4, F) take and a batched 4-term
+    product: about 3× faster than four separate corner gathers. `index` (M, 4) and `weights`
+    (M, 4) are the corners and their weights."""
 
-    def __init__(self, points, tile_size, resolution):
+    def __init__(self, points, tile_size, resolution, rows_are_y=False):
         n = resolution
         u = np.remainder(points / tile_size * n, n)
         i0 = np.floor(u).astype(np.int64)
@@ -607,19 +636,20 @@ class _Bilinear:
         i0 %= n  # u can round up to n
         i1 = (i0 + 1) % n
         fx, fy = frac[:, 0], frac[:, 1]
-        self._index = np.stack(
+        sx, sy = (1, n) if rows_are_y else (n, 1)
+        self.index = np.stack(
             [
-                i0[:, 0] * n + i0[:, 1],
-                i1[:, 0] * n + i0[:, 1],
-                i0[:, 0] * n + i1[:, 1],
-                i1[:, 0] * n + i1[:, 1],
+                i0[:, 0] * sx + i0[:, 1] * sy,
+                i1[:, 0] * sx + i0[:, 1] * sy,
+                i0[:, 0] * sx + i1[:, 1] * sy,
+                i1[:, 0] * sx + i1[:, 1] * sy,
             ],
             axis=-1,
         )
-        self._weights = np.stack(
+        self.weights = np.stack(
             [(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], axis=-1
-        )[:, None, :]
+        )
 
     def __call__(self, stack):
-        corners = np.take(stack, self._index, axis=0)  # (M, 4, F)
-        return np.matmul(self._weights, corners)[:, 0, :]
+        corners = np.take(stack, self.index, axis=0)  # (M, 4, F)
+        return np.matmul(self.weights[:, None, :], corners)[:, 0, :]
