@@ -182,30 +182,35 @@ def test_the_horizon_follows_the_viewport_eye_through_its_timer(scene, monkeypat
     from mathutils import Vector
 
     from ocean_gerstner.blender import horizon_mesh, runtime
+    from ocean_gerstner.blender.mesh import REST_ATTR
 
     obj = _add()
+
+    def rest():  # the rings' rest positions (the mesh's own carry the displacement)
+        return attribute(obj, REST_ATTR, 3).astype(np.float64)
+
     scene.frame_set(2)
     assert bpy.app.timers.is_registered(horizon_mesh._poll)
     assert horizon_mesh.follow_note(obj) == horizon_mesh.FOLLOW_NOTES["view"]
     step = runtime.of(obj.data).horizon.layout.snap[0]
     view = horizon_mesh._view_eye()
-    centre = positions(obj)[0, :2]  # the centre vertex, on the innermost lattice
+    centre = rest()[0, :2]  # the centre vertex, on the innermost lattice
     assert np.abs(centre - np.array(view[:2])).max() <= step
     eye = Vector((0.0, 0.0, 12.0))  # the origin is a cell centre of every ring
     monkeypatch.setattr(horizon_mesh, "_view_eye", lambda: eye)
     assert horizon_mesh._poll() == horizon_mesh.POLL_INTERVAL
-    moved = positions(obj)
+    moved = rest()
     np.testing.assert_allclose(moved[0, :2], eye[:2], atol=1e-3)
     eye.x += 0.4 * step  # inside every ring's snap cell: nothing is rewritten
     horizon_mesh._poll()
-    np.testing.assert_array_equal(positions(obj), moved)
+    np.testing.assert_array_equal(rest(), moved)
     monkeypatch.setattr(runtime.flags, "rendering", True)  # a render owns the mesh: hands off
     eye.x += 50.0
     horizon_mesh._poll()
-    np.testing.assert_array_equal(positions(obj), moved)
+    np.testing.assert_array_equal(rest(), moved)
     monkeypatch.setattr(runtime.flags, "rendering", False)
     horizon_mesh._poll()
-    assert abs(positions(obj)[0, 0] - eye.x) <= step
+    assert abs(rest()[0, 0] - eye.x) <= step
 
 
 def test_bad_cascade_settings_are_refused_and_change_nothing(scene):
