@@ -222,6 +222,30 @@ def test_bad_cascade_settings_are_refused_and_change_nothing(scene):
     assert (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials)) == before
 
 
+def test_a_file_with_the_old_displacement_modifier_is_displaced_once(scene, tmp_path):
+    """Files saved while a Geometry Nodes modifier displaced the cascades: on load the handler
+    drops it, so the evaluated surface is the mesh the add-on wrote, not displaced twice."""
+    import bpy
+
+    from ocean_gerstner.blender import horizon_mesh
+
+    obj = _add()
+    name = obj.name
+    md = obj.modifiers.new(horizon_mesh.LEGACY_MODIFIER, "NODES")
+    md.node_group = bpy.data.node_groups.new("old cascade displacement", "GeometryNodeTree")
+    path = tmp_path / "old.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    scene = bpy.context.scene
+    scene.frame_set(3)
+    obj = bpy.data.objects[name]
+    assert obj.modifiers.get(horizon_mesh.LEGACY_MODIFIER) is None
+    assert bpy.data.node_groups.get("old cascade displacement") is None
+    _, evaluated = _evaluated(obj)
+    mesh = attribute(obj, "position", 3)
+    np.testing.assert_array_equal(evaluated, mesh.astype(np.float64))
+
+
 def test_switching_back_to_fft_restores_the_plane(scene):
     from ocean_gerstner.blender import cascade_textures
 

@@ -19,6 +19,7 @@ from .mesh import GRID_KEY, REST_ATTR
 from .oceans import ocean_objects
 from .scene_setup import HORIZON_TAG
 
+LEGACY_MODIFIER = "Ocean Cascades"
 POLL_INTERVAL = 0.25  # s between viewport-navigation checks
 FOLLOW_NOTES = {
     "view": "Horizon follows the viewport's view",
@@ -113,6 +114,17 @@ def _write_rest(mesh, layout, centre_xy, ocean):
     return co, cascade_images.ImageDisplacement(ocean, xy, masks, blend)
 
 
+def _drop_legacy_modifier(obj):
+    """Files saved before the displacement moved to numpy carry the Geometry Nodes modifier that
+    did it; kept, it would displace the surface a second time."""
+    md = obj.modifiers.get(LEGACY_MODIFIER)
+    if md is not None and md.type == "NODES":
+        group = md.node_group
+        obj.modifiers.remove(md)
+        if group is not None and group.users == 0:
+            bpy.data.node_groups.remove(group)
+
+
 def _far_sea(obj, hidden):
     for child in obj.children:
         if child.get(HORIZON_TAG):
@@ -161,6 +173,7 @@ def update(obj, scene, state, engine_key, engine, t, force, render):
         # core.cascades.CascadeOcean.whitecap_threshold); without foam the value is unused.
         threshold = ocean.whitecap_threshold() if s.foam_enabled else s.foam_threshold
         cascade_textures.attach(obj, ocean, scene.camera, width, threshold)
+        _drop_legacy_modifier(obj)
         _far_sea(obj, hidden=True)
         h.shading_key = shading_key
     changed = rebuilt or moved or images or shading
