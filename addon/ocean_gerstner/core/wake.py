@@ -52,7 +52,8 @@ _REACH_MIN = 4.0  # radii: the patch's own extent, reached at age 0
 _HISTORY_FADE = 0.2  # last fraction of the history window over which old emissions fade
 _FOAM_AGES = 7.0  # foam decay times after which a streak is dropped (e^{−7} < 1e-3)
 _FOAM_WIDTHS = 3.5  # streak widths beyond which its foam is dropped (e^{−12} < 1e-5)
-_PAIRS = 2**18  # (points × emissions) per block: bounds the temporaries to a few MB each
+_PAIRS = 2**15  # (points × emissions) per block: bounds the temporaries to a few MB each
+_RUN = 8  # consecutive emissions evaluated as one block (like-sized reaches: little waste)
 _BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
 _GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up to the step
 
@@ -136,9 +137,8 @@ class KelvinWake:
         fields = 3 if self.choppiness > 0 else 2
         e = math.ceil(self.history / self.step) + _GRADED_AGES
         # Per (r node, age): the float64 table and its node steps while building, the packed
-        # float32 copies kept (all fields, height only) and a frame's weighted copy; plus the
-        # build's Bessel blocks.
-        need = n_r * e * (8 * fields * 2 + 8 * fields + 8 + 8 * fields) + 8 * 3 * _BUILD_ROWS * n_k
+        # float32 copies kept (all fields, height only); plus the build's Bessel blocks.
+        need = n_r * e * (8 * fields * 2 + 8 * fields + 8) + 8 * 3 * _BUILD_ROWS * n_k
         if need > memory_budget:
             raise ValueError(
                 f"history = {self.history:g} s at a top speed of {u_max:.3g} m/s with radius = "
@@ -147,7 +147,7 @@ class KelvinWake:
             )
         self.ages, self._weights = _age_nodes(self.step, self.history)
         e = len(self.ages)
-        self.table_bytes = n_r * e * (16 * fields + 8)
+        self.table_bytes = n_r * e * (8 * fields + 8) + _PAIRS * (20 + 8 * fields)
 
         self._reach = reach_speed * self.ages + _REACH_MIN * b
         k = (np.arange(n_k) + 0.5) * dk
@@ -157,25 +157,34 @@ class KelvinWake:
         # coth(kh) = g·k/ω² turns elevation into horizontal surface displacement.
         coth = dispersion.GRAVITY * k / omega**2
         r = np.arange(n_r) * self._dr
-        table = np.empty((fields, n_r, e))  # G, ∂G/∂r, radial horizontal displacement
+        # G, then ∂G/∂r and the radial horizontal displacement divided by r (J1(kr)/r → k/2 at
+        # r = 0): a pair's vectors are then its offset times the table, no division per pair.
+        table = np.empty((fields, n_r, e))
         for s in range(0, n_r, _BUILD_ROWS):
-            kr = np.outer(r[s : s + _BUILD_ROWS], k)
-            j1 = bessel.j1(kr)
-            table[0, s : s + _BUILD_ROWS] = bessel.j0(kr) @ ring
-            table[1, s : s + _BUILD_ROWS] = -(j1 * k) @ ring
+            rows = slice(s, s + _BUILD_ROWS)
+            kr = np.outer(r[rows], k)
+            j1_r = bessel.j1(kr) / np.maximum(r[rows, None], 1e-300)
+            j1_r[r[rows] == 0] = 0.5 * k
+            table[0, rows] = bessel.j0(kr) @ ring
+            table[1, rows] = -(j1_r * k) @ ring
             if fields == 3:
-                table[2, s : s + _BUILD_ROWS] = -(j1 * coth) @ ring
+                table[2, rows] = -(j1_r * coth) @ ring
         table *= _smooth_fade((r[:, None] / self._reach[None, :] - 0.8) / 0.2)
-        table = table.transpose(2, 1, 0)  # [age, r, field]
-        # Per (age, r node): the values and their steps to the next node, so that one gather
-        # per pair fetches all its linear interpolation needs; float32 (tables of 1e-7 relative
-        # error). The height-only copy serves frames that ask for nothing else.
-        self._packed = np.empty((e, n_r - 1, 2 * fields), dtype=np.float32)
-        self._packed[..., :fields] = table[:, :-1]
-        self._packed[..., fields:] = table[:, 1:] - table[:, :-1]
-        self._packed_height = np.ascontiguousarray(self._packed[..., [0, fields]])
-        self._n_r = n_r
+        # Per field, then per (r node, age): the values and their steps to the next node, which
+        # one gather per pair fetches for its linear interpolation; float32 (tables of 1e-7
+        # relative error). r-major, so that a run of consecutive ages reads neighbouring
+        # entries, and a node past the table clips to its last entry, zero (the rings are faded
+        # out by then). The height-only copy serves frames that ask for nothing else.
+        packed = np.empty((2 * fields, n_r - 1, e), dtype=np.float32)
+        packed[:fields] = table[:, :-1]
+        packed[fields:] = table[:, 1:] - table[:, :-1]
+        self._packed = packed.reshape(2 * fields, -1)
+        self._packed_height = np.ascontiguousarray(self._packed[[0, fields]])
         self._reach += self._dr  # interpolated between nodes, a ring is zero one node further
+        # A block's temporaries, kept: fresh ones each frame cost as much again in page faults
+        # as the arithmetic (so evaluate one KelvinWake from one thread at a time).
+        self._work = [np.empty(_PAIRS, np.float32) for _ in range(4)]
+        self._work += [np.empty(_PAIRS, np.int32), np.empty((2 * fields, _PAIRS), np.float32)]
 
     def _emissions(self, t):
         """Ages with a source on the path at t − age: their indices into `ages`, time weights
@@ -216,21 +225,19 @@ class KelvinWake:
         fields = checks.fields(fields, FIELDS)
         pts, t = checks.points(points_xy), checks.time(t)
         m = len(pts)
-        height, grad, horiz = np.zeros(m), np.zeros((m, 2)), np.zeros((m, 2))
         live, weights, pos, speed = self._emissions(t)
         slopes = "gradient" in fields or "normal" in fields
         horizontal = "displacement" in fields and self.choppiness > 0
+        packed = self._packed if slopes or horizontal else self._packed_height
+        # Rows: height, then x and y of each radial field (slope, horizontal displacement).
+        acc = np.zeros((2 * (len(packed) // 2) - 1, m))
         if slopes or "displacement" in fields:
-            packed = self._packed if slopes or horizontal else self._packed_height
-            scale = (weights * self.draft).astype(np.float32)[:, None, None]
-            packed = (packed[live] * scale).reshape(-1, packed.shape[-1])
+            weight = (weights * self.draft).astype(np.float32)
             for idx, sel in _blocks(pts, pos, self._reach[live]):
-                h, radial = self._wave_block(pts[idx], pos[sel], sel, packed)
-                height[idx] += h
-                if radial is not None:
-                    grad[idx] += radial[:, 0]
-                    if horizontal:
-                        horiz[idx] += radial[:, 1]
+                block = pts[idx], pos[sel], live[sel], weight[sel], packed, self._work
+                acc[:, idx] += self._wave_block(*block)
+        height, grad = acc[0], acc[1:3].T
+        horiz = acc[3:5].T if horizontal else np.zeros((m, 2))
         out = {}
         if "displacement" in fields:
             out["displacement"] = np.column_stack([self.choppiness * horiz, height])
@@ -244,39 +251,46 @@ class KelvinWake:
             out["foam"] = np.zeros(m) if no_foam else self._foam(pts, live, weights, pos, speed)
         return out
 
-    def _wave_block(self, p, src, sel, packed):
-        """Height (P,) and the radial fields as vectors (P, F − 1, 2) (None if the table holds
-        only heights) at points p from the emissions `sel` at `src`. Offsets from the block's
-        first point in float64, then float32 arithmetic (r to ~1e-4 m within a 1 km reach)."""
-        count = packed.shape[1] // 2
+    def _wave_block(self, p, src, ages, weight, packed, work):
+        """(2·F − 1, P): the height and the x and y of the radial fields (slope, horizontal
+        displacement, as the table holds them) at points p from the emissions at `src` of age
+        indices `ages` and weights `weight`. Offsets from the block's first point in float64,
+        then float32 arithmetic (r to ~1e-4 m within a 1 km reach); pairs laid out (emission,
+        point), so that the sums over emissions run along rows; temporaries in `work`."""
+        count = len(packed) // 2
+        f32 = np.float32
+        shape = (len(src), len(p))
+        dx, dy, u, node, i, g = (a[..., : shape[0] * shape[1]] for a in work)
+        dx, dy, u, node, i = (a.reshape(shape) for a in (dx, dy, u, node, i))
+        g = g[: 2 * count].reshape(2 * count, *shape)
         origin = p[0]
-        p32, s32 = (p - origin).astype(np.float32), (src - origin).astype(np.float32)
-        dx = p32[:, None, 0] - s32[None, :, 0]
-        dy = p32[:, None, 1] - s32[None, :, 1]
-        r = dx * dx
-        r += dy * dy
-        np.sqrt(r, out=r)
-        u = r * np.float32(1.0 / self._dr)
-        i = u.astype(np.int32)
-        np.minimum(i, np.int32(self._n_r - 2), out=i)
-        u -= i  # the fraction between node i and i + 1
-        i += (sel * (self._n_r - 1)).astype(np.int32)[None, :]
-        # (P, E, 2·count) in one row gather: ~2× faster than 2·count gathers of single values.
-        g = np.take(packed, i, axis=0)
-        value = g[..., :count]
-        value += u[..., None] * g[..., count:]
-        height = value[..., 0].sum(axis=1, dtype=np.float64)
-        if count == 1:
-            return height, None
-        # Radial fields point along (x − s)/r; they vanish at r = 0.
-        np.maximum(r, np.float32(1e-12), out=r)
-        dx /= r
-        dy /= r
-        radial = np.empty((len(p), count - 1, 2))
+        p32 = (p - origin).astype(f32).T
+        s32 = (src - origin).astype(f32)
+        np.subtract(p32[None, 0], s32[:, 0, None], out=dx)
+        np.subtract(p32[None, 1], s32[:, 1, None], out=dy)
+        np.multiply(dx, dx, out=u)
+        np.multiply(dy, dy, out=node)
+        u += node
+        np.sqrt(u, out=u)
+        u *= f32(1.0 / self._dr)
+        np.floor(u, out=node)
+        u -= node  # the fraction between node i and i + 1
+        i[...] = node
+        i *= np.int32(len(self.ages))
+        i += ages.astype(np.int32)[:, None]
+        np.take(packed, i, axis=1, mode="clip", out=g)  # (2·count, E, P): values, steps
+        value = g[:count]
+        g[count:] *= u[None]
+        value += g[count:]
+        out = np.empty((2 * count - 1, len(p)), dtype=f32)
+        # einsum, not a BLAS product: waking OpenBLAS's threads for each small product cost
+        # 3-7× this block's whole arithmetic on the shared 2-core machine.
+        np.einsum("e,ep->p", weight, value[0], out=out[0])
         for f in range(1, count):
-            radial[:, f - 1, 0] = np.einsum("pe,pe->p", value[..., f], dx)
-            radial[:, f - 1, 1] = np.einsum("pe,pe->p", value[..., f], dy)
-        return height, radial
+            for axis, offset in enumerate((dx, dy)):
+                np.multiply(value[f], offset, out=u)
+                np.einsum("e,ep->p", weight, u, out=out[2 * f - 1 + axis])
+        return out
 
     def _foam(self, pts, live, weights, pos, speed):
         age = self.ages[live]
@@ -292,7 +306,8 @@ class KelvinWake:
             d2 += (pts[idx, None, 1] - pos[sel][None, :, 1]) ** 2
             d2 /= width[sel] ** 2
             # Cut at the culling distance, so that the trail ends where `bounds` says.
-            foam[idx] = np.where(d2 < _FOAM_WIDTHS**2, np.exp(-d2), 0.0) @ density[sel]
+            streaks = np.where(d2 < _FOAM_WIDTHS**2, np.exp(-d2), 0.0)
+            foam[idx] += np.einsum("pe,e->p", streaks, density[sel])
         return np.minimum(foam, 1.0)
 
 
@@ -315,23 +330,18 @@ def _age_nodes(step, history):
 
 
 def _blocks(pts, src, reach):
-    """(point indices, source indices) per spatial cell of the points, each listing only the
-    sources whose reach touches the cell, split so that no block exceeds _PAIRS pairs."""
-    if len(pts) == 0 or len(src) == 0:
+    """(point indices, source indices) per run of _RUN consecutive sources (neighbours on the
+    path, of like ages and reaches), each with the points inside the bounding box of the run's
+    reach, split so that no block exceeds _PAIRS pairs."""
+    if len(pts) == 0:
         return
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    side = max(float(np.max(hi - lo)) / 8.0, 1e-6)
-    cells = np.floor((pts - lo) / side).astype(np.int64)
-    key = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
-    order = np.argsort(key, kind="stable")
-    starts = np.flatnonzero(np.diff(key[order], prepend=-1))
-    for a, z in zip(starts, np.append(starts[1:], len(order)), strict=True):
-        idx = order[a:z]
-        c_lo, c_hi = pts[idx].min(axis=0), pts[idx].max(axis=0)
-        gap = np.maximum(np.maximum(c_lo - src, src - c_hi), 0.0)
-        sel = np.flatnonzero(np.hypot(gap[:, 0], gap[:, 1]) < reach)
-        if not sel.size:
-            continue
+    for a in range(0, len(src), _RUN):
+        sel = np.arange(a, min(a + _RUN, len(src)))
+        lo = (src[sel] - reach[sel, None]).min(axis=0)
+        hi = (src[sel] + reach[sel, None]).max(axis=0)
+        inside = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0])
+        inside &= (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
+        idx = np.flatnonzero(inside)
         rows = max(1, _PAIRS // len(sel))
         for s in range(0, len(idx), rows):
             yield idx[s : s + rows], sel
