@@ -2,9 +2,10 @@
 
 Prints, on this machine: the exact FFT query against the tile's bilinear sample, the Newton
 solver's evaluations, a floating pose's cost, a Kelvin wake's build and frame cost for a
-500-sample path on 256² points, and (with the bpy wheel) the same through Blender: `frame_set`
-of a 256² FFT ocean side by side with the same scene plus a boat floating on it and leaving a
-wake over a 500-frame path. Times are the best of a few runs (the machine may be shared)."""
+500-sample path on 256² points (best of a few runs), and (with the bpy wheel) the same through
+Blender: `frame_set` of a 256² FFT ocean side by side with the same scene plus a boat floating
+on it and leaving a wake over a 500-frame path, interleaved medians (`wake_cost`, also in
+`bench/run.py`'s results)."""
 
 import time
 
@@ -146,37 +147,63 @@ def _boat_scene(history, radius):
     return scene, ocean, boat
 
 
-def blender_side():
-    """frame_set of the 256² ocean alone, with a floating boat, and with its wake too."""
+SETTINGS = ((8.0, 1.2), (15.0, 1.2), (8.0, 2.0))  # (wake history s, radius m); 8 s: default
+STATES = (
+    ("ocean alone", False, False),
+    ("+ floating boat", True, False),
+    ("+ its wake", True, True),
+)
+
+
+def wake_cost(quick=False, log=print):
+    """`frame_set` medians (ms) of the 256² FFT ocean alone, with the boat floating on it, and
+    with its wake too, per SETTINGS: one frame of each state in turn per round (a new frame
+    each time, the wake built once beforehand), so that the load of other processes falls on
+    all three alike. Needs the bpy wheel (None without it)."""
     try:
         import bpy  # noqa: F401  (the bench's Blender part needs the wheel)
     except ImportError:
-        print("no bpy: Blender side skipped")
-        return
-    for history, radius in ((15.0, 1.2), (8.0, 1.2), (8.0, 2.0)):
-        scene, ocean, boat = _boat_scene(history, radius)
+        return None
+    rounds = 4 if quick else 40
+    rows = []
+    for history, radius in SETTINGS:
+        scene, _, boat = _boat_scene(history, radius)
         frames = iter(range(5, 10_000))
-        cost = {}
-        for name, floats, wakes_on in (
-            ("ocean alone", False, False),
-            ("+ floating boat", True, False),
-            ("+ its wake", True, True),
-        ):
-            boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
-            scene.frame_set(next(frames))  # builds the wake once
-            cost[name] = _best_ms(lambda i, s=scene, f=frames: s.frame_set(next(f)))
-        base = cost["ocean alone"]
-        print(
-            f"Blender frame_set, 256² FFT ocean, boat at 5 m/s, wake radius {radius:g} m, "
-            f"history {history:g} s (500-frame path): "
-            + ", ".join(f"{k} {v:.1f} ms" for k, v in cost.items())
-            + f"; the wake adds {cost['+ its wake'] - cost['+ floating boat']:.1f} ms = "
-            f"{(cost['+ its wake'] - cost['+ floating boat']) / base:.0%} of the frame"
+        samples = {name: [] for name, _, _ in STATES}
+        for i in range(rounds + 1):
+            for name, floats, wakes_on in STATES:
+                boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
+                start = time.perf_counter()
+                scene.frame_set(next(frames))
+                if i:  # the first round builds the wake and the floating engine
+                    samples[name].append(time.perf_counter() - start)
+        ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
+        row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
+        rows.append(row)
+        log(" ".join(wake_table([row])[-1:]))
+    return rows
+
+
+def wake_table(rows):
+    """Markdown table of wake_cost's rows."""
+    lines = [
+        "| wake history, radius | ocean alone | + floating boat | + its wake | wake / frame "
+        "| boat (float + wake) / frame |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        alone, floats, wake_ms = (r["ms"][name] for name, _, _ in STATES)
+        lines.append(
+            f"| {r['history']:g} s, {r['radius']:g} m | {alone:.1f} ms | {floats:.1f} ms | "
+            f"{wake_ms:.1f} ms | {(wake_ms - floats) / alone:+.0%} "
+            f"| {(wake_ms - alone) / alone:+.0%} |"
         )
+    return lines
 
 
 if __name__ == "__main__":
     queries()
     floating()
     wakes()
-    blender_side()
+    if wake_cost() is None:
+        print("no bpy: Blender side skipped")

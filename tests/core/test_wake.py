@@ -86,6 +86,25 @@ def test_still_patch_presses_in_its_static_depression():
         assert err < 0.02 * 0.2
 
 
+def test_still_patch_slopes_are_those_of_its_static_depression():
+    # The slope of η = −d·e^{−r²/b²} is 2·d·r/b²·e^{−r²/b²} outwards, zero at the centre: the
+    # tables' radial fields over r, and their r → 0 limit, give the slope of the height (a
+    # wrong limit or factor would be off by tens of %; the age quadrature leaves ~3 %, as it
+    # leaves the heights 1.4 % of the draft).
+    times, path = np.array([0.0, 200.0]), np.zeros((2, 2))
+    r = np.linspace(0.0, 3.0, 13)
+    angle = np.linspace(0.0, 2 * np.pi, 13)
+    pts = np.stack([r * np.cos(angle), r * np.sin(angle)], axis=1)
+    w = wake.KelvinWake(times, path, radius=1.0, draft=0.2, history=30.0)
+    grad = w.evaluate(pts, 100.0, ("gradient",))["gradient"]
+    expected = (2 * 0.2 * r * np.exp(-(r**2)))[:, None] * np.stack(
+        [np.cos(angle), np.sin(angle)], 1
+    )
+    err = np.abs(grad - expected).max() / np.abs(expected).max()
+    print(f"static slopes within {err:.1%} of their largest")
+    assert err < 0.05
+
+
 def test_near_field_matches_havelocks_steady_integral():
     # Second method: the steady wake of the same patch moving at U in the source's frame,
     # η̂ = −ω²/(ω² + (ε − i·kx·U)²)·d·π·b²·e^{−k²b²/4} (Rayleigh's damping ε selects the

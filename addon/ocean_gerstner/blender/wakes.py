@@ -99,6 +99,12 @@ def surface_hook(ocean, scene, t):
     )
 
 
+def _times(m, v):
+    """v (..., n) @ m.T by einsum: numpy's matmul hands these small products to OpenBLAS,
+    whose threads cost more to wake than the product (several ms a frame on a busy machine)."""
+    return np.einsum("ij,...j->...i", m, v)
+
+
 def add(wakes, matrix, t, rest, positions, normals, foam):
     """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
@@ -113,7 +119,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if box is None:
             continue
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
-        local = (corners - b) @ a_inv.T
+        local = _times(a_inv, corners - b)
         lo, hi = local.min(axis=0), local.max(axis=0)
         inside = np.flatnonzero(
             (xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1])
@@ -121,13 +127,15 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if not inside.size:
             continue
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate(xy[inside] @ a.T + b, t, fields)
-        positions[inside] += (f["displacement"] @ lin_inv.T).astype(np.float32)
-        # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units.
-        slope = (f["gradient"] @ a) / lin[2, 2]
-        n = normals[inside].astype(np.float64)
+        f = built.evaluate(_times(a, xy[inside]) + b, t, fields)
+        positions[inside] += _times(lin_inv, f["displacement"]).astype(np.float32)
+        # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
+        # in float32, as the normals are written.
+        slope = (_times(a.T, f["gradient"]) / lin[2, 2]).astype(np.float32)
+        n = normals[inside]
         n[:, :2] -= n[:, 2:] * slope
-        normals[inside] = n / np.linalg.norm(n, axis=1)[:, None]
+        n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+        normals[inside] = n
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()
