@@ -10,6 +10,7 @@ import time
 
 from . import accuracy, baseline, blender_side, core_speedup, horizon, report_headline
 from . import bake as bench_bake
+from . import floating as bench_floating
 from . import models as bench_models
 from .common import git_revision, machine, versions
 
@@ -336,7 +337,26 @@ def write_results(ctx, path):
             *horizon.table(ctx["horizon"]),
             "",
         ]
+    if ctx.get("wake"):
+        lines += ["", *wake_section(ctx["wake"]), ""]
     path.write_text("\n".join(lines) + "\n")
+
+
+def wake_section(rows):
+    """Section 9: what a boat and its wake add to a 256² frame (markdown lines)."""
+    return [
+        "## 9. Boat wake cost (`bench/floating.py`, issue 12)",
+        "",
+        "`scene.frame_set` of a 256² FFT ocean (256² vertices over 200 m, moderate_sea) with a",
+        "box boat crossing it at 5 m/s on a 500-frame path (Wake History before the first frame",
+        "included): the ocean alone, the boat floating on it (Float on Ocean), and floating and",
+        "leaving its wake. One frame of each in turn per round, a new frame each time, the wake",
+        f"built beforehand; medians over {rows[0]['rounds']} rounds. “wake / frame” is what the",
+        "wake adds over the floating boat, “boat / frame” what floating and wake add together,",
+        "both as a fraction of the ocean alone. Issue 12's target: ≤ 20 %.",
+        "",
+        *bench_floating.wake_table(rows),
+    ]
 
 
 def headline_section(r):
@@ -382,6 +402,8 @@ def main(argv=None):
     baked = bench_bake.run(log=lambda text: None, quick=args.quick)
     print("the report's headline scene")
     headline = report_headline.run(quick=args.quick)
+    print("boat wake cost")
+    wake = bench_floating.wake_cost(quick=args.quick, log=lambda text: None)
     if args.baseline:
         print(f"per-frame update against {args.baseline}")
     base = baseline.run(args.baseline, quick=args.quick) if args.baseline else None
@@ -398,6 +420,7 @@ def main(argv=None):
         "models": models,
         "bake": baked,
         "headline": headline,
+        "wake": wake,
         "horizon": sea_to_horizon,
         "baseline": base,
         "baseline_revision": args.baseline,
