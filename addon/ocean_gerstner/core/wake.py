@@ -58,6 +58,7 @@ _FOAM_WIDTHS = 3.5  # streak widths beyond which its foam is dropped (e^{−12} 
 _PAIRS = 2**15  # (points × emissions) per block: bounds the temporaries to a few MB each
 _THREADED_PAIRS = 2**16  # from this many pairs on, a frame's blocks are split over two threads
 _RUN = 4  # consecutive emissions evaluated as one block (like-sized reaches: little waste)
+_FOAM_RUN = 32  # the same for foam streaks: narrow, a run's box holds few points
 _BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
 _GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up to the step
 
@@ -326,7 +327,7 @@ class KelvinWake:
         density = speed[keep] * weights[keep] / (math.sqrt(math.pi) * width)
         density *= np.exp(-age / self.foam_decay)
         foam = np.zeros(len(pts))
-        for idx, sel in _blocks(pts, pos, _FOAM_WIDTHS * width):
+        for idx, sel in _blocks(pts, pos, _FOAM_WIDTHS * width, _FOAM_RUN):
             d2 = (pts[idx, None, 0] - pos[sel][None, :, 0]) ** 2
             d2 += (pts[idx, None, 1] - pos[sel][None, :, 1]) ** 2
             d2 /= width[sel] ** 2
@@ -354,19 +355,24 @@ def _age_nodes(step, history):
     return ages, weights * _smooth_fade((ages - fade_start) / (_HISTORY_FADE * history))
 
 
-def _blocks(pts, src, reach):
-    """(point indices, source indices) per run of _RUN consecutive sources (neighbours on the
+def _in_box(pts, lo, hi):
+    inside = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0])
+    inside &= (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
+    return np.flatnonzero(inside)
+
+
+def _blocks(pts, src, reach, run=_RUN):
+    """(point indices, source indices) per run of `run` consecutive sources (neighbours on the
     path, of like ages and reaches), each with the points inside the bounding box of the run's
     reach, split so that no block exceeds _PAIRS pairs."""
-    if len(pts) == 0:
+    if len(pts) == 0 or len(src) == 0:
         return
-    for a in range(0, len(src), _RUN):
-        sel = np.arange(a, min(a + _RUN, len(src)))
-        lo = (src[sel] - reach[sel, None]).min(axis=0)
-        hi = (src[sel] + reach[sel, None]).max(axis=0)
-        inside = (pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0])
-        inside &= (pts[:, 1] >= lo[1]) & (pts[:, 1] <= hi[1])
-        idx = np.flatnonzero(inside)
+    lo, hi = src - reach[:, None], src + reach[:, None]
+    near = _in_box(pts, lo.min(axis=0), hi.max(axis=0))  # once: each run then looks at these
+    near_pts = pts[near]
+    for a in range(0, len(src), run):
+        sel = np.arange(a, min(a + run, len(src)))
+        idx = near[_in_box(near_pts, lo[sel].min(axis=0), hi[sel].max(axis=0))]
         rows = max(1, _PAIRS // len(sel))
         for s in range(0, len(idx), rows):
             yield idx[s : s + rows], sel
