@@ -31,8 +31,8 @@ size at the path's ends. Each ring is faded out beyond 1.25 times the group velo
 twice as long as the top speed's transverse wave (the forerunners of starts and stops, not part
 of any steady wake), and emissions older than `history` fade over its last fifth, so the cost
 scales with the path within that window and the region its rings reach, not with the sea. A
-frame's cost is one (emission, point) pair per point in an emission's reach: summed in float32
-in blocks of consecutive emissions, split over two threads, in an order fixed by the frame.
+frame's cost is one (emission, point) pair per point in an emission's reach, summed in float32
+in blocks of consecutive emissions.
 
 Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
 e^{−age/foam_decay}, normalised by the distance the source travelled so a steady track is a
@@ -44,7 +44,6 @@ import math
 import numpy as np
 
 from . import bessel, checks, dispersion, phase
-from .fft_ocean import _executor
 
 FIELDS = ("displacement", "gradient", "normal", "foam")
 DEFAULT_MEMORY_BUDGET = 512 * 2**20  # bytes of tables and per-frame profiles
@@ -56,7 +55,6 @@ _HISTORY_FADE = 0.2  # last fraction of the history window over which old emissi
 _FOAM_AGES = 7.0  # foam decay times after which a streak is dropped (e^{−7} < 1e-3)
 _FOAM_WIDTHS = 3.5  # streak widths beyond which its foam is dropped (e^{−12} < 1e-5)
 _PAIRS = 2**15  # (points × emissions) per block: bounds the temporaries to a few MB each
-_THREADED_PAIRS = 2**16  # from this many pairs on, a frame's blocks are split over two threads
 _RUN = 4  # consecutive emissions evaluated as one block (like-sized reaches: little waste)
 _FOAM_RUN = 32  # the same for foam streaks: narrow, a run's box holds few points
 _BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
@@ -152,7 +150,7 @@ class KelvinWake:
             )
         self.ages, self._weights = _age_nodes(self.step, self.history)
         e = len(self.ages)
-        self.table_bytes = n_r * e * (8 * fields + 8) + 2 * _PAIRS * (20 + 8 * fields)
+        self.table_bytes = n_r * e * (8 * fields + 8) + _PAIRS * (20 + 8 * fields)
 
         self._reach = reach_speed * self.ages + _REACH_MIN * b
         k = (np.arange(n_k) + 0.5) * dk
@@ -188,11 +186,8 @@ class KelvinWake:
         self._reach += self._dr  # interpolated between nodes, a ring is zero one node further
         # A block's temporaries, kept: fresh ones each frame cost as much again in page faults
         # as the arithmetic (so evaluate one KelvinWake from one thread at a time).
-        self._work = [
-            [np.empty(_PAIRS, np.float32) for _ in range(4)]
-            + [np.empty(_PAIRS, np.int32), np.empty((2 * fields, _PAIRS), np.float32)]
-            for _ in range(2)  # one set per thread
-        ]
+        self._work = [np.empty(_PAIRS, np.float32) for _ in range(4)]
+        self._work += [np.empty(_PAIRS, np.int32), np.empty((2 * fields, _PAIRS), np.float32)]
 
     def _emissions(self, t):
         """Ages with a source on the path at t − age: their indices into `ages`, time weights
@@ -241,27 +236,9 @@ class KelvinWake:
         acc = np.zeros((2 * (len(packed) // 2) - 1, m))
         if slopes or "displacement" in fields:
             weight = (weights * self.draft).astype(np.float32)
-            blocks = list(_blocks(pts, pos, self._reach[live]))
-            pairs = np.cumsum([len(idx) * len(sel) for idx, sel in blocks])
-            parts = [(blocks, acc)]
-            if len(blocks) > 1 and pairs[-1] >= _THREADED_PAIRS:
-                # Two halves on the FFT's two threads (numpy releases the GIL in the pair
-                # arithmetic), each into its own sum, added in a fixed order: the same frame
-                # sums the same way every time.
-                half = int(np.searchsorted(pairs, pairs[-1] / 2)) + 1
-                parts = [(blocks[:half], acc), (blocks[half:], np.zeros_like(acc))]
-
-            def waves(part, work):
-                for idx, sel in part[0]:
-                    block = pts[idx], pos[sel], live[sel], weight[sel], packed, work
-                    part[1][:, idx] += self._wave_block(*block)
-
-            if len(parts) == 1:
-                waves(parts[0], self._work[0])
-            else:
-                for _ in _executor().map(waves, parts, self._work):
-                    pass
-                acc += parts[1][1]
+            for idx, sel in _blocks(pts, pos, self._reach[live]):
+                block = pts[idx], pos[sel], live[sel], weight[sel], packed, self._work
+                acc[:, idx] += self._wave_block(*block)
         height, grad = acc[0], acc[1:3].T
         horiz = acc[3:5].T if horizontal else np.zeros((m, 2))
         out = {}
