@@ -345,19 +345,26 @@ def _bake_frames(plan, out, frames, progress):
     thread while this one's EXRs are written: Blender's EXR writer and numpy's FFT overlap."""
     s = plan.obj.ocean_gerstner
     engine = plan.model(plan.detail, s.steepness)
-    rest = ocean_mesh.rest_xy(s.size, plan.n)
-    prepared = engine.prepare(rest)
-    history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
     times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
+    if plan.tiled:  # the tile alone: no mesh evaluated only to be reordered into it
+        history = None if plan.foam is None else engine.tile_foam_history(*plan.foam)
 
-    rest32 = np.zeros((len(rest), 3), np.float32)
-    rest32[:, :2] = rest
+        def evaluate(t):
+            return {"tile": engine.tile(t, history, jacobian=plan.caustics)}
+    else:
+        rest = ocean_mesh.rest_xy(s.size, plan.n)
+        prepared = engine.prepare(rest)
+        history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
+        rest32 = np.zeros((len(rest), 3), np.float32)
+        rest32[:, :2] = rest
 
-    def evaluate(t):
-        result = engine.evaluate(prepared, t, history, jacobian=plan.caustics)
-        if "displacement" not in result:  # the model gave positions: the bake stores offsets
-            result["displacement"] = np.subtract(result.pop("position"), rest32)
-        return result
+        def evaluate(t):
+            # FFT caustics come from the tile even where the mesh is off its nodes
+            c = plan.caustics
+            result = engine.evaluate(prepared, t, history, jacobian=c, tile=c)
+            if "displacement" not in result:  # the model gave positions: the bake stores offsets
+                result["displacement"] = np.subtract(result.pop("position"), rest32)
+            return result
 
     writer = _Writer(plan.precision)
     pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")

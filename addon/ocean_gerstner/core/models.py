@@ -94,6 +94,16 @@ class WaveModel:
         which writes them out at once); by default they are the caller's to keep."""
         raise NotImplementedError
 
+    def tile_foam_history(self, threshold, decay_time):
+        """A tiled model's persistent foam on its tile's node grid, for tile()."""
+        raise NotImplementedError(f"the {self.label} model has no tile")
+
+    def tile(self, t, foam_history=None, jacobian=False):
+        """A tiled model's fields on its tile's node grid alone ([a, b] at (a, b)·L/R, float32),
+        no points evaluated: what a bake of the tile stores. "foam" with a `foam_history` (from
+        tile_foam_history()); "jacobian" when asked or needed for the foam."""
+        raise NotImplementedError(f"the {self.label} model has no tile")
+
     def surface(self):
         """The core model this engine evaluates, for core.query (a query.Surface, or a model
         with an adapter there): surface queries at world points answer from the same waves."""
@@ -189,14 +199,30 @@ class FFTModel(WaveModel):
                 if out["foam"] is not None:
                     grid["foam"] = order(out["foam"])
                 return grid
+        tile_foam = None if foam_history is None else prepared.tile_foam(self.ocean, foam_history)
+        return self.tile(t, tile_foam, jacobian)
+
+    def tile_foam_history(self, threshold, decay_time):
+        return _tile_foam_history(
+            self.ocean, threshold, foam.SOFTNESS, decay_time, self.detail.loop_period
+        )
+
+    def tile(self, t, foam_history=None, jacobian=False):
         fields = FIELDS + (("jacobian",) if jacobian or foam_history is not None else ())
         grid = self.ocean.evaluate(t, fields=fields, dtype=np.float32)
         if foam_history is not None:
-            grid["foam"] = prepared.tile_foam(self.ocean, foam_history)(t, grid["jacobian"])
+            grid["foam"] = foam_history(t, grid["jacobian"])
         return grid
 
     def surface(self):
         return self.ocean
+
+
+def _tile_foam_history(ocean, threshold, softness, decay_time, period):
+    def jacobian_at(s):
+        return ocean.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
+
+    return foam.FoamHistory(jacobian_at, threshold, softness, decay_time, period=period)
 
 
 class _FFTPoints:
@@ -232,12 +258,8 @@ class _FFTPoints:
     def tile_foam(self, ocean, like):
         """Persistent foam on the tile's own grid, with the settings of the history `like`."""
         if self._tile_foam is None:
-
-            def jacobian_at(s):
-                return ocean.evaluate(s, fields=("jacobian",), dtype=np.float32)["jacobian"]
-
-            self._tile_foam = foam.FoamHistory(
-                jacobian_at, like.threshold, like.softness, like.decay_time, period=like.period
+            self._tile_foam = _tile_foam_history(
+                ocean, like.threshold, like.softness, like.decay_time, like.period
             )
         return self._tile_foam
 
