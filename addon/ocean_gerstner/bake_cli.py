@@ -4,11 +4,13 @@
         [--float32] [--jobs 4 | --chunk 2/4] [--force]
 
 Files go to //ocean_bake/<object>/ beside the .blend (or --out DIR). --jobs N splits the range
-into N chunks baked by N processes; --chunk I/N bakes one of them (farm tasks). A re-run skips
-complete frames. Only the standard library is imported at module level.
+into N chunks baked by N processes (this one and N − 1 started for it; default one per core);
+--chunk I/N bakes one of them (farm tasks). A re-run skips complete frames. Only the standard
+library is imported at module level.
 """
 
 import argparse
+import os
 import pathlib
 import re
 import subprocess
@@ -39,7 +41,9 @@ def add_parser(sub, frames_type):
     b.add_argument("--float32", action="store_true", help="full float EXRs (default half float)")
     b.add_argument("--out", help="bake folder (default //ocean_bake/<object> beside the .blend)")
     parallel = b.add_mutually_exclusive_group()
-    parallel.add_argument("--jobs", type=_jobs, default=1, help="processes to split frames over")
+    parallel.add_argument(
+        "--jobs", type=_jobs, help="processes to split frames over (default: one per core)"
+    )
     parallel.add_argument("--chunk", type=_chunk, help="bake only chunk I of N of the range")
     b.add_argument("--force", action="store_true", help="replace a bake made with other settings")
 
@@ -77,6 +81,12 @@ def _self_command():
     return [sys.executable, "-m", "ocean_gerstner"]
 
 
+def default_jobs():
+    """One process per core this process may run on: Blender's EXR writer holds Python's GIL,
+    so processes, not threads, are what spread a bake over cores."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
 def _progress(name):
     start = time.perf_counter()
 
@@ -102,29 +112,40 @@ def run(args, open_blend, build_preset_scene):
     start = time.perf_counter()
     for obj in oceans:
         folder = _folder(args, obj, len(oceans))
-        if args.jobs == 1:
+        if args.chunk is not None:
             bake.bake(
                 obj,
                 scene,
                 args.frames,
                 folder,
                 precision,
-                args.chunk or (1, 1),
+                args.chunk,
                 args.force,
                 progress=_progress(obj.name),
             )
             continue
-        # The manifest (and any --force clean-up) once, then one process per chunk.
-        _plan, out, manifest = bake.prepare(obj, scene, args.frames, folder, precision, args.force)
+        # The manifest (and any --force clean-up) once, then chunk 1 here, the others each in a
+        # process of its own, started first so that they load while this one bakes.
+        manifest = bake.prepare(obj, scene, args.frames, folder, precision, args.force)[2]
         first, last = manifest["frames"]
+        jobs = min(args.jobs or default_jobs(), last - first + 1)
         base = _self_command() + ["bake", "--object", obj.name, "--frames", f"{first}-{last}"]
         base += ["--blend", str(args.blend)] if args.blend else ["--preset", args.preset]
-        base += (["--out", str(out)]) + (["--float32"] if args.float32 else [])
-        procs = [
-            subprocess.Popen(base + ["--chunk", f"{i}/{args.jobs}"])
-            for i in range(1, args.jobs + 1)
-        ]
-        codes = [p.wait() for p in procs]
+        # the folder as given here, so that every process writes the same manifest
+        base += (["--out", folder] if folder else []) + (["--float32"] if args.float32 else [])
+        procs = [subprocess.Popen(base + ["--chunk", f"{i}/{jobs}"]) for i in range(2, jobs + 1)]
+        try:
+            bake.bake(
+                obj,
+                scene,
+                (first, last),
+                folder,
+                precision,
+                (1, jobs),
+                progress=_progress(obj.name),
+            )
+        finally:
+            codes = [p.wait() for p in procs]
         if any(codes):
             raise RuntimeError(f"{obj.name}: chunk processes exited with {codes}")
     elapsed = time.perf_counter() - start
