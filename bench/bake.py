@@ -3,10 +3,14 @@
 In one bpy process: Blender's `bpy.ops.object.ocean_bake` (an OCEAN modifier, resolution r,
 grid r² per side: displacement, normals and foam, its EXR files) and our bake of the same
 fields on the same 256² tile (`blender/bake.py`, half and full float), frames/s over the same
-frame count and bytes per frame on disk. Blender's bake runs as a job thread: it is timed from
-the operator call until its last file exists and has stopped growing. Then playback:
-`frame_set` of the baked ocean in a fresh bpy process that never imports the add-on (Geometry
-Nodes reading the sequences) against the live add-on's in this one.
+frame count and bytes per frame on disk. Both seas run at t = frame / 24 s (the modifier's
+`time` keyframed linearly; Blender's bake reads it per frame from the F-curve). Blender's bake
+runs as a job thread: it is timed from the operator call until its last file exists and has
+stopped growing. Ours: `bake.bake()` in this process, and the CLI with its default `--jobs`
+(one process per core; start-up and .blend loading included). CPU time over wall time shows
+how many cores each side kept busy. Then playback: `frame_set` of the baked ocean in a fresh
+bpy process that never imports the add-on (Geometry Nodes reading the sequences) against the
+live add-on's in this one.
 
     python -m bench.bake [--quick]
 """
@@ -24,6 +28,7 @@ import time
 TILE = 200.0
 RESOLUTION = 16  # the modifier's: a 256² grid
 N = RESOLUTION**2
+FPS = 24
 PLAYBACK = """
 import sys, time, bpy
 bpy.ops.wm.open_mainfile(filepath=sys.argv[1])
@@ -52,10 +57,37 @@ def exr_channel_types(path):
     return out
 
 
+def _cpu():
+    """CPU seconds of this process and its finished children."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _files(folder, frames, wall, cpu):
+    files = sorted(pathlib.Path(folder).glob("*.exr"))
+    return {
+        "fps": frames / wall,
+        "cores": cpu / wall,
+        "bytes_per_frame": sum(f.stat().st_size for f in files) / frames,
+        "files_per_frame": len(files) // frames,
+        "types": sorted(set(exr_channel_types(files[0]).values())),
+        "side": exr_side(files[0]),
+    }
+
+
+def exr_side(path):
+    """Width of an OpenEXR image (its `dataWindow` box2i), to check both sides' resolution."""
+    data = pathlib.Path(path).read_bytes()[:65536]
+    start = data.index(b"dataWindow\x00box2i\x00") + len(b"dataWindow\x00box2i\x00") + 4
+    xmin, _ymin, xmax, _ymax = struct.unpack_from("<4i", data, start)
+    return xmax - xmin + 1
+
+
 def _blender_bake(folder, frames):
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.context.scene.render.fps = FPS
     bpy.ops.mesh.primitive_plane_add()
     obj = bpy.context.object
     md = obj.modifiers.new("Ocean", "OCEAN")
@@ -68,8 +100,13 @@ def _blender_bake(folder, frames):
     md.use_normals = md.use_foam = True
     md.filepath = str(folder) + "/"
     md.frame_start, md.frame_end = 1, frames
+    # A moving sea: the bake reads `time` per frame from its F-curve (drivers are ignored).
+    bpy.context.preferences.edit.keyframe_new_interpolation_type = "LINEAR"
+    for frame in (1, frames):
+        md.time = frame / FPS
+        obj.keyframe_insert('modifiers["Ocean"].time', frame=frame)
     want = 3 * frames
-    t0 = time.perf_counter()
+    c0, t0 = _cpu(), time.perf_counter()
     bpy.ops.object.ocean_bake(modifier="Ocean")
     last = None
     while True:  # the job thread writes the files; done when all exist and stop growing
@@ -79,15 +116,7 @@ def _blender_bake(folder, frames):
             break
         last = sizes if len(files) >= want else None
         time.sleep(0.005)
-    elapsed = time.perf_counter() - t0
-    files = sorted(files)
-    return {
-        "fps": frames / elapsed,
-        "bytes_per_frame": sizes / frames,
-        "files_per_frame": len(files) // frames,
-        "types": sorted(set(exr_channel_types(files[0]).values())),
-        "side": N,
-    }
+    return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
 
 
 def _our_scene(tmp):
@@ -119,36 +148,21 @@ def _our_scene(tmp):
 def _our_bake(obj, scene, folder, precision, frames):
     from ocean_gerstner.blender import bake
 
-    t0 = time.perf_counter()
-    manifest = bake.bake(obj, scene, (1, frames), str(folder), precision)
-    elapsed = time.perf_counter() - t0
-    files = sorted(folder.glob("*.exr"))
-    return {
-        "fps": frames / elapsed,
-        "bytes_per_frame": sum(f.stat().st_size for f in files) / frames,
-        "files_per_frame": len(files) // frames,
-        "types": sorted(set(exr_channel_types(files[0]).values())),
-        "side": manifest["cascades"][0]["resolution"],
-    }
+    c0, t0 = _cpu(), time.perf_counter()
+    bake.bake(obj, scene, (1, frames), str(folder), precision)
+    return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
 
 
-def _our_jobs(blend, folder, frames, jobs):
-    """Our CLI bake with --jobs (process start-up and .blend loading included)."""
+def _our_cli(blend, folder, frames, precision):
+    """Our CLI bake with its default --jobs (process start-up and .blend loading included)."""
     args = ["-m", "ocean_gerstner", "bake", "--blend", str(blend), "--frames", f"1-{frames}"]
-    args += ["--out", str(folder), "--jobs", str(jobs)]
-    t0 = time.perf_counter()
+    args += ["--out", str(folder)] + (["--float32"] if precision == "float" else [])
+    c0, t0 = _cpu(), time.perf_counter()
     proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=900)
-    elapsed = time.perf_counter() - t0
+    wall = time.perf_counter() - t0
     if proc.returncode:
         raise RuntimeError(proc.stderr[-1000:])
-    files = sorted(folder.glob("*.exr"))
-    return {
-        "fps": frames / elapsed,
-        "bytes_per_frame": sum(f.stat().st_size for f in files) / frames,
-        "files_per_frame": len(files) // frames,
-        "types": sorted(set(exr_channel_types(files[0]).values())),
-        "side": N,
-    }
+    return _files(folder, frames, wall, _cpu() - c0)
 
 
 def _live_playback_ms(scene, frames):
@@ -160,24 +174,37 @@ def _live_playback_ms(scene, frames):
     return statistics.median(times[2:])
 
 
+ROWS = {  # what each of our rows runs, for the table
+    "half": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
+    "float": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
+    "half, CLI": "CLI, default `--jobs` = {jobs} processes",
+    "float, CLI": "CLI `--float32`, default `--jobs` = {jobs} processes",
+}
+
+
 def run(log=print, quick=False):
     import bpy
+
+    from ocean_gerstner import bake_cli
 
     frames = 12 if quick else 192
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         rounds = 1 if quick else 3
-        theirs, ours, jobs = [], {"half": [], "float": []}, []
-        for i in range(rounds):  # alternate, so load from other processes falls on both
+        theirs, ours = [], {key: [] for key in ROWS}
+        for i in range(rounds):  # alternate, so load from other processes falls on all
             theirs.append(_blender_bake(tmp / f"blender{i}", frames))
             blend, obj, scene = _our_scene(tmp)
+            scene.render.fps = FPS
             scene.frame_start, scene.frame_end = 1, frames
             bpy.ops.wm.save_mainfile()
             for precision in ("half", "float"):
                 ours[precision].append(
                     _our_bake(obj, scene, tmp / f"{precision}{i}", precision, frames)
                 )
-            jobs.append(_our_jobs(blend, tmp / f"jobs{i}", frames, 2))
+                ours[f"{precision}, CLI"].append(
+                    _our_cli(blend, tmp / f"cli-{precision}{i}", frames, precision)
+                )
         live_ms = _live_playback_ms(scene, frames) * 1e3
         from ocean_gerstner.blender import bake, playback
 
@@ -194,13 +221,20 @@ def run(log=print, quick=False):
         stock = [ln for ln in proc.stdout.splitlines() if ln.startswith("MS ")]
         stock_ms = float(stock[0].split()[1]) if stock else None
 
-    def best(rows):
-        return max(rows, key=lambda r: r["fps"])
+    def median(rows):
+        """Each number's median over the rounds (the rest are equal in every round)."""
+        out = dict(rows[0])
+        for key in ("fps", "cores", "bytes_per_frame"):
+            out[key] = statistics.median(r[key] for r in rows)
+        out["ratios"] = [o["fps"] / b["fps"] for o, b in zip(rows, theirs, strict=True)]
+        return out
 
     result = {
         "frames": frames,
-        "blender": best(theirs),
-        "ours": {p: best(rows) for p, rows in ours.items()} | {"half, --jobs 2": best(jobs)},
+        "rounds": rounds,
+        "jobs": bake_cli.default_jobs(),
+        "blender": median(theirs),
+        "ours": {key: median(rows) for key, rows in ours.items()},
         "live_ms": live_ms,
         "stock_baked_ms": stock_ms,
         "stock_error": None if stock else proc.stderr[-500:],
@@ -213,20 +247,27 @@ def table(r):
     b = r["blender"]
     lines = [
         f"{r['frames']} frames of a {N}² grid (200 m, JONSWAP 10 m/s, choppiness 1): "
-        "displacement, normals, foam. Best of the rounds (alternating). Blender's bake runs in "
-        "its job thread; ours in this process, and with `--jobs 2` as two CLI processes "
-        "(their start-up and .blend loading included). The seas differ (Blender normalises "
-        "its heights), so bytes per frame compare files of like content, not equal pixels.",
+        "displacement, normals, foam, both seas at t = frame / 24 s. Medians of "
+        f"{r['rounds']} alternating rounds; × = ratio of the medians to Blender's frames/s "
+        "(per-round ratios in brackets). Blender's bake runs in its job thread (its FFTs on its "
+        "task pool; it always writes half float RGBA); ours as the row says (`bake.bake()` is "
+        "timed in-process like Blender's operator; the CLI rows include each process's "
+        "start-up and .blend loading). Cores = CPU time / wall time. The seas differ (Blender "
+        "normalises its heights), so bytes per frame compare files of like content, not equal "
+        "pixels.",
         "",
-        "| bake | grid | EXR channels | files / frame | frames/s | MB / frame |",
-        "| --- | --- | --- | --- | --- | --- |",
-        f"| Blender `ocean_bake` | {b['side']}² | {'/'.join(b['types'])} | "
-        f"{b['files_per_frame']} | {b['fps']:.1f} | {b['bytes_per_frame'] / 1e6:.3f} |",
+        "| bake | runs as | grid | EXR channels | files / frame | frames/s | cores | MB / frame |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"| Blender `ocean_bake` | 1 job thread | {b['side']}² | {'/'.join(b['types'])} | "
+        f"{b['files_per_frame']} | {b['fps']:.1f} | {b['cores']:.2f} | "
+        f"{b['bytes_per_frame'] / 1e6:.3f} |",
     ]
-    for precision, o in r["ours"].items():
+    for key, o in r["ours"].items():
+        ratios = ", ".join(f"{x:.2f}" for x in o["ratios"])
         lines.append(
-            f"| ocean_gerstner, {precision} | {o['side']}² | {'/'.join(o['types'])} | "
-            f"{o['files_per_frame']} | {o['fps']:.1f} ({o['fps'] / b['fps']:.2f}×) | "
+            f"| ocean_gerstner, {key.split(',')[0]} | {ROWS[key].format(jobs=r['jobs'])} | "
+            f"{o['side']}² | {'/'.join(o['types'])} | {o['files_per_frame']} | "
+            f"{o['fps']:.1f} ({o['fps'] / b['fps']:.2f}× [{ratios}]) | {o['cores']:.2f} | "
             f"{o['bytes_per_frame'] / 1e6:.3f} |"
         )
     stock = r["stock_baked_ms"]
