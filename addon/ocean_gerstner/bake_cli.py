@@ -97,6 +97,25 @@ def _progress(name):
     return report
 
 
+def _overall_progress(name, out, fields, frames):
+    """A callable printing how many of `frames` are complete on disk (every process's work),
+    when that has changed, and the rate since it was made."""
+    from .blender import bake
+
+    start = time.perf_counter()
+    before = shown = len(frames) - len(bake.missing_frames(out, fields, frames))
+
+    def report(*_):
+        nonlocal shown
+        done = len(frames) - len(bake.missing_frames(out, fields, frames))
+        if done != shown:
+            shown = done
+            rate = (done - before) / max(time.perf_counter() - start, 1e-9)
+            print(f"{name}: frame {done}/{len(frames)} {rate:.2f} frames/s", flush=True)
+
+    return report
+
+
 def run(args, open_blend, build_preset_scene):
     """The bake command; returns the exit code."""
     from .blender import bake
@@ -126,26 +145,26 @@ def run(args, open_blend, build_preset_scene):
             continue
         # The manifest (and any --force clean-up) once, then chunk 1 here, the others each in a
         # process of its own, started first so that they load while this one bakes.
-        manifest = bake.prepare(obj, scene, args.frames, folder, precision, args.force)[2]
+        _plan, out, manifest = bake.prepare(obj, scene, args.frames, folder, precision, args.force)
         first, last = manifest["frames"]
         jobs = min(args.jobs or default_jobs(), last - first + 1)
         base = _self_command() + ["bake", "--object", obj.name, "--frames", f"{first}-{last}"]
         base += ["--blend", str(args.blend)] if args.blend else ["--preset", args.preset]
         # the folder as given here, so that every process writes the same manifest
         base += (["--out", folder] if folder else []) + (["--float32"] if args.float32 else [])
-        procs = [subprocess.Popen(base + ["--chunk", f"{i}/{jobs}"]) for i in range(2, jobs + 1)]
+        procs = [
+            subprocess.Popen(base + ["--chunk", f"{i}/{jobs}"], stdout=subprocess.DEVNULL)
+            for i in range(2, jobs + 1)
+        ]
+        report = _overall_progress(obj.name, out, manifest["fields"], range(first, last + 1))
         try:
-            bake.bake(
-                obj,
-                scene,
-                (first, last),
-                folder,
-                precision,
-                (1, jobs),
-                progress=_progress(obj.name),
-            )
+            bake.bake(obj, scene, (first, last), folder, precision, (1, jobs), progress=report)
+            while any(p.poll() is None for p in procs):
+                time.sleep(0.2)
+                report()
         finally:
             codes = [p.wait() for p in procs]
+        report()
         if any(codes):
             raise RuntimeError(f"{obj.name}: chunk processes exited with {codes}")
     elapsed = time.perf_counter() - start

@@ -100,7 +100,8 @@ def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
 
 
 def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
-    """In-process (4 chunks one after another) and the CLI's --jobs 4 (four processes)."""
+    """In-process (4 chunks one after another), the CLI's --jobs 4 (four processes) and its
+    default --jobs (one process per core)."""
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path, foam_decay_time=1.0)
@@ -112,14 +113,24 @@ def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
         ["-m", "ocean_gerstner", "bake", "--blend", str(path), "--jobs", "4"], timeout=120
     )
     assert proc.returncode == 0, proc.stderr
-    assert "frame 3/3" in proc.stdout and "frames/s" in proc.stdout
+    # one progress over the whole range, counting every process's frames on disk
+    assert "frame 12/12" in proc.stdout and "frames/s" in proc.stdout
     jobs = path.parent / "ocean_bake" / obj.name
-    names = _exrs(one)
-    assert len(names) == 36 and _exrs(four) == names and _exrs(jobs) == names
-    same = all(
-        (one / n).read_bytes() == (four / n).read_bytes() == (jobs / n).read_bytes() for n in names
+    # every process wrote the manifest this process makes for the same (default) folder
+    written = json.loads((jobs / "bake.json").read_text())
+    assert written == bake.prepare(obj, scene)[2]
+    default = tmp_path / "default"
+    proc = run_python(
+        ["-m", "ocean_gerstner", "bake", "--blend", str(path), "--out", str(default)], timeout=120
     )
-    print(f"{len(names)} files byte-identical in 1 chunk, 4 chunks and 4 processes: {same}")
+    assert proc.returncode == 0, proc.stderr
+    names = _exrs(one)
+    assert len(names) == 36 and all(_exrs(d) == names for d in (four, jobs, default))
+    same = all(len({(d / n).read_bytes() for d in (one, four, jobs, default)}) == 1 for n in names)
+    print(
+        f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 4 processes and the default "
+        f"--jobs: {same}"
+    )
     assert same
 
 

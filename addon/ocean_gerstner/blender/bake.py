@@ -330,14 +330,16 @@ def bake(
     """prepare(), then write chunk (i, n)'s frames, skipping complete ones. `progress(done,
     total, frame)` is called after each frame written. Returns the manifest."""
     plan, out, manifest = prepare(obj, scene, frames, folder, precision, overwrite)
-    todo = [
-        f
-        for f in chunk_frames(manifest["frames"], chunk)
-        if not all((out / field_file(name, f)).is_file() for name in plan.fields)
-    ]
+    todo = missing_frames(out, plan.fields, chunk_frames(manifest["frames"], chunk))
     if todo:
         _bake_frames(plan, out, todo, progress)
     return manifest
+
+
+def missing_frames(out, fields, frames):
+    """The frames of `frames` that lack a file of one of `fields` in the folder `out`."""
+    names = set(os.listdir(out))
+    return [f for f in frames if not all(field_file(name, f) in names for name in fields)]
 
 
 def _bake_frames(plan, out, frames, progress):
