@@ -8,7 +8,7 @@ import fourier
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import FFTOcean, GridSampler, OceanParams, lattice, models, spectra
+from ocean_gerstner.core import FFTOcean, GridSampler, OceanParams, foam, lattice, models, spectra
 
 T = 37.25
 
@@ -209,6 +209,36 @@ def test_a_tile_too_fine_for_the_mesh_is_refused_and_the_model_samples_it():
     out = model.evaluate(prepared, T, tile=False)
     assert out["position"].shape == (41 * 41, 3) and out["tile"] is None
     np.testing.assert_allclose(np.linalg.norm(out["normal"], axis=1), 1.0, atol=1e-5)
+
+
+def test_a_tile_alone_is_the_fourier_sum_at_its_nodes_with_persistent_foam():
+    """FFTModel.tile (what a bake of the tile stores, no mesh evaluated) against the mode-by-mode
+    Fourier sum at the tile's nodes, and its persistent foam against foam's definition
+    (core.foam): max over the lattice times t_k = (⌊t/Δ⌋ − k)·Δ within 3τ, and t itself, of
+    c(J(t_k))·exp(−(t − t_k)/τ), with J from the same sum."""
+    p = _sea(32, tile=80.0)
+    model = models.FFTModel(models.Detail(p, 64, 3.0, 80.0 / 32, False), 0.6)
+    threshold, tau = 0.9, 2.0
+    tile = model.tile(T, model.tile_foam_history(threshold, tau), jacobian=True)
+    assert sorted(tile) == ["displacement", "foam", "jacobian", "normal"]
+    assert all(v.dtype == np.float32 and v.shape[:2] == (32, 32) for v in tile.values())
+    nodes = model.ocean.grid_points().reshape(-1, 2)
+    d, n, j = fourier.fields(model.ocean, nodes, T)
+    errors = _errors({k: v.reshape(len(nodes), -1).squeeze() for k, v in tile.items()}, (d, n, j))
+    assert errors[0] < 2e-7 * _hs(p) and errors[1] < 1e-6 and errors[2] < 1e-6
+
+    def coverage(t):
+        jt = j if t == T else fourier.fields(model.ocean, nodes, t)[2]
+        return np.clip((threshold - jt) / foam.SOFTNESS, 0.0, 1.0)
+
+    step = tau / 4
+    last = math.floor(T / step)
+    times = [T] + [(last - k) * step for k in range(math.ceil(3 * tau / step) + 1)]
+    want = np.max([coverage(t) * math.exp(-(T - t) / tau) for t in times], axis=0)
+    print(f"foam: max {want.max():.2f}, {np.mean(want > 0):.0%} of the nodes")
+    assert want.max() > 0.2 and np.any(want == 0)  # foam on part of the tile only
+    np.testing.assert_allclose(tile["foam"].ravel(), want, rtol=0, atol=1e-5)
+    assert "foam" not in model.tile(T)  # no history, no foam
 
 
 def test_the_model_writes_positions_foam_and_the_tile_of_a_mesh():
