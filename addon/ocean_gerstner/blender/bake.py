@@ -344,7 +344,8 @@ def missing_frames(out, fields, frames):
 
 def _bake_frames(plan, out, frames, progress):
     """Evaluate and write `frames`. The next frame is evaluated (numpy only, no bpy) on a worker
-    thread while this one's EXRs are written: Blender's EXR writer and numpy's FFT overlap."""
+    thread while this one's EXRs are written; `Image.save_render` holds the GIL, so the two
+    overlap only outside it (the CLI spreads a bake over cores with processes instead)."""
     s = plan.obj.ocean_gerstner
     engine = plan.model(plan.detail, s.steepness)
     times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
