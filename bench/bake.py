@@ -153,10 +153,12 @@ def _our_bake(obj, scene, folder, precision, frames):
     return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
 
 
-def _our_cli(blend, folder, frames, precision):
-    """Our CLI bake with its default --jobs (process start-up and .blend loading included)."""
+def _our_cli(blend, folder, frames, precision, jobs=None):
+    """Our CLI bake, by default with its default --jobs (process start-up and .blend loading
+    included)."""
     args = ["-m", "ocean_gerstner", "bake", "--blend", str(blend), "--frames", f"1-{frames}"]
     args += ["--out", str(folder)] + (["--float32"] if precision == "float" else [])
+    args += ["--jobs", str(jobs)] if jobs else []
     c0, t0 = _cpu(), time.perf_counter()
     proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=900)
     wall = time.perf_counter() - t0
@@ -177,6 +179,7 @@ def _live_playback_ms(scene, frames):
 ROWS = {  # what each of our rows runs, for the table
     "half": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
     "float": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
+    "half, CLI --jobs 1": "CLI `--jobs 1`, 1 process",
     "half, CLI": "CLI, default `--jobs` = {jobs} processes",
     "float, CLI": "CLI `--float32`, default `--jobs` = {jobs} processes",
 }
@@ -188,6 +191,7 @@ def run(log=print, quick=False):
     from ocean_gerstner import bake_cli
 
     frames = 12 if quick else 192
+    load_start = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         rounds = 1 if quick else 3
@@ -205,6 +209,7 @@ def run(log=print, quick=False):
                 ours[f"{precision}, CLI"].append(
                     _our_cli(blend, tmp / f"cli-{precision}{i}", frames, precision)
                 )
+            ours["half, CLI --jobs 1"].append(_our_cli(blend, tmp / f"cli1-{i}", frames, "half", 1))
         live_ms = _live_playback_ms(scene, frames) * 1e3
         from ocean_gerstner.blender import bake, playback
 
@@ -238,6 +243,7 @@ def run(log=print, quick=False):
         "live_ms": live_ms,
         "stock_baked_ms": stock_ms,
         "stock_error": None if stock else proc.stderr[-500:],
+        "load": (load_start, os.getloadavg()),
     }
     log(table(result))
     return result
@@ -252,15 +258,21 @@ def table(r):
         "(per-round ratios in brackets). Blender's bake runs in its job thread (its FFTs on its "
         "task pool; it always writes half float RGBA); ours as the row says (`bake.bake()` is "
         "timed in-process like Blender's operator; the CLI rows include each process's "
-        "start-up and .blend loading). Cores = CPU time / wall time. The seas differ (Blender "
+        "start-up and .blend loading). Cores = CPU time / wall time; CPU ms / frame = cores "
+        "/ frames/s. Load average (1, 5, 15 min) at the start "
+        + ", ".join(f"{x:.2f}" for x in r["load"][0])
+        + ", at the end "
+        + ", ".join(f"{x:.2f}" for x in r["load"][1])
+        + " (other jobs share the 2 cores). The seas differ (Blender "
         "normalises its heights), so bytes per frame compare files of like content, not equal "
         "pixels.",
         "",
-        "| bake | runs as | grid | EXR channels | files / frame | frames/s | cores | MB / frame |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| bake | runs as | grid | EXR channels | files / frame | frames/s | cores | "
+        "CPU ms / frame | MB / frame |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         f"| Blender `ocean_bake` | 1 job thread | {b['side']}² | {'/'.join(b['types'])} | "
         f"{b['files_per_frame']} | {b['fps']:.1f} | {b['cores']:.2f} | "
-        f"{b['bytes_per_frame'] / 1e6:.3f} |",
+        f"{b['cores'] / b['fps'] * 1e3:.0f} | {b['bytes_per_frame'] / 1e6:.3f} |",
     ]
     for key, o in r["ours"].items():
         ratios = ", ".join(f"{x:.2f}" for x in o["ratios"])
@@ -268,7 +280,7 @@ def table(r):
             f"| ocean_gerstner, {key.split(',')[0]} | {ROWS[key].format(jobs=r['jobs'])} | "
             f"{o['side']}² | {'/'.join(o['types'])} | {o['files_per_frame']} | "
             f"{o['fps']:.1f} ({o['fps'] / b['fps']:.2f}× [{ratios}]) | {o['cores']:.2f} | "
-            f"{o['bytes_per_frame'] / 1e6:.3f} |"
+            f"{o['cores'] / o['fps'] * 1e3:.0f} | {o['bytes_per_frame'] / 1e6:.3f} |"
         )
     stock = r["stock_baked_ms"]
     lines += [
