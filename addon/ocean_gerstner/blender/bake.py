@@ -330,34 +330,44 @@ def bake(
     """prepare(), then write chunk (i, n)'s frames, skipping complete ones. `progress(done,
     total, frame)` is called after each frame written. Returns the manifest."""
     plan, out, manifest = prepare(obj, scene, frames, folder, precision, overwrite)
-    todo = [
-        f
-        for f in chunk_frames(manifest["frames"], chunk)
-        if not all((out / field_file(name, f)).is_file() for name in plan.fields)
-    ]
+    todo = missing_frames(out, plan.fields, chunk_frames(manifest["frames"], chunk))
     if todo:
         _bake_frames(plan, out, todo, progress)
     return manifest
 
 
+def missing_frames(out, fields, frames):
+    """The frames of `frames` that lack a file of one of `fields` in the folder `out`."""
+    names = set(os.listdir(out))
+    return [f for f in frames if not all(field_file(name, f) in names for name in fields)]
+
+
 def _bake_frames(plan, out, frames, progress):
     """Evaluate and write `frames`. The next frame is evaluated (numpy only, no bpy) on a worker
-    thread while this one's EXRs are written: Blender's EXR writer and numpy's FFT overlap."""
+    thread while this one's EXRs are written; `Image.save_render` holds the GIL, so the two
+    overlap only outside it (the CLI spreads a bake over cores with processes instead)."""
     s = plan.obj.ocean_gerstner
     engine = plan.model(plan.detail, s.steepness)
-    rest = ocean_mesh.rest_xy(s.size, plan.n)
-    prepared = engine.prepare(rest)
-    history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
     times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
+    if plan.tiled:  # the tile alone: no mesh evaluated only to be reordered into it
+        history = None if plan.foam is None else engine.tile_foam_history(*plan.foam)
 
-    rest32 = np.zeros((len(rest), 3), np.float32)
-    rest32[:, :2] = rest
+        def evaluate(t):
+            return {"tile": engine.tile(t, history, jacobian=plan.caustics)}
+    else:
+        rest = ocean_mesh.rest_xy(s.size, plan.n)
+        prepared = engine.prepare(rest)
+        history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
+        rest32 = np.zeros((len(rest), 3), np.float32)
+        rest32[:, :2] = rest
 
-    def evaluate(t):
-        result = engine.evaluate(prepared, t, history, jacobian=plan.caustics)
-        if "displacement" not in result:  # the model gave positions: the bake stores offsets
-            result["displacement"] = np.subtract(result.pop("position"), rest32)
-        return result
+        def evaluate(t):
+            # FFT caustics come from the tile even where the mesh is off its nodes
+            c = plan.caustics
+            result = engine.evaluate(prepared, t, history, jacobian=c, tile=c)
+            if "displacement" not in result:  # the model gave positions: the bake stores offsets
+                result["displacement"] = np.subtract(result.pop("position"), rest32)
+            return result
 
     writer = _Writer(plan.precision)
     pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
