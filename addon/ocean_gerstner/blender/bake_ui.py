@@ -5,6 +5,7 @@ import bpy
 
 from . import bake, playback
 from .oceans import active_ocean
+from .panels import PropertiesPanel, SidebarPanel
 
 
 class OCEAN_GERSTNER_OT_bake(bpy.types.Operator):
@@ -118,17 +119,11 @@ class _Bake:
             op.overwrite = True
 
 
-class OCEAN_GERSTNER_PT_sidebar_bake(_Bake, bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Ocean"
+class OCEAN_GERSTNER_PT_sidebar_bake(SidebarPanel, _Bake, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_sidebar"
 
 
-class OCEAN_GERSTNER_PT_object_bake(_Bake, bpy.types.Panel):
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
-    bl_context = "object"
+class OCEAN_GERSTNER_PT_object_bake(PropertiesPanel, _Bake, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_object"
 
 

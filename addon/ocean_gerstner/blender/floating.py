@@ -26,6 +26,7 @@ from mathutils import Euler, Matrix
 from ..core import buoyancy
 from . import animation, surface
 from .oceans import is_ocean
+from .panels import PropertiesPanel, SidebarPanel
 
 RESPONSE_SAMPLES = 24  # past planes of the response convolution (core: < 1 % error)
 _PLANE_CACHE_SIZE = 4096  # past planes kept per floating object (3 floats each)
@@ -459,18 +460,12 @@ class _FloatPanel:
         row.prop(s, "wake_frame_end")
 
 
-class OCEAN_GERSTNER_PT_float_object(_FloatPanel, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_float_object(PropertiesPanel, _FloatPanel, bpy.types.Panel):
     bl_idname = "OCEAN_GERSTNER_PT_float_object"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
-    bl_context = "object"
 
 
-class OCEAN_GERSTNER_PT_float_sidebar(_FloatPanel, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_float_sidebar(SidebarPanel, _FloatPanel, bpy.types.Panel):
     bl_idname = "OCEAN_GERSTNER_PT_float_sidebar"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Ocean"
 
 
 def menu_float(self, context):

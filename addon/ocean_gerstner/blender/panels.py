@@ -163,31 +163,35 @@ class _Shading:
         col.prop(s, "caustics_enabled")
 
 
-class _Sidebar:
+class SidebarPanel:
+    """Where every ocean panel appears twice: the 3D view's sidebar (its Ocean tab) ..."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Ocean"
 
 
-class _Properties:
+class PropertiesPanel:
+    """... and the Properties editor's Object tab."""
+
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "object"
 
 
-class OCEAN_GERSTNER_PT_sidebar(_Sidebar, _Main, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_sidebar(SidebarPanel, _Main, bpy.types.Panel):
     bl_idname = "OCEAN_GERSTNER_PT_sidebar"
 
 
-class OCEAN_GERSTNER_PT_sidebar_foam(_Sidebar, _Foam, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_sidebar_foam(SidebarPanel, _Foam, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_sidebar"
 
 
-class OCEAN_GERSTNER_PT_sidebar_shading(_Sidebar, _Shading, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_sidebar_shading(SidebarPanel, _Shading, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_sidebar"
 
 
-class OCEAN_GERSTNER_PT_object(_Properties, _Main, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_object(PropertiesPanel, _Main, bpy.types.Panel):
     bl_idname = "OCEAN_GERSTNER_PT_object"
 
     @classmethod
@@ -195,11 +199,11 @@ class OCEAN_GERSTNER_PT_object(_Properties, _Main, bpy.types.Panel):
         return active_ocean(context) is not None
 
 
-class OCEAN_GERSTNER_PT_object_foam(_Properties, _Foam, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_object_foam(PropertiesPanel, _Foam, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_object"
 
 
-class OCEAN_GERSTNER_PT_object_shading(_Properties, _Shading, bpy.types.Panel):
+class OCEAN_GERSTNER_PT_object_shading(PropertiesPanel, _Shading, bpy.types.Panel):
     bl_parent_id = "OCEAN_GERSTNER_PT_object"
 
 
