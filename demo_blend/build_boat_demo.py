@@ -71,15 +71,11 @@ def _hull():
 
 def build(path=BLEND):
     sys.path.insert(0, str(ROOT / "addon"))
-    import ocean_gerstner
     from ocean_gerstner import cli
     from ocean_gerstner.blender import animation
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    if not hasattr(bpy.types.Object, "ocean_gerstner"):
-        ocean_gerstner.register()
     # 0.3 m vertices over 120 m: the wake's shortest waves (about a metre) show.
-    result = bpy.ops.ocean_gerstner.add(
+    scene = cli.add_ocean(
         preset="moderate_sea",
         size=120.0,
         tile_size=120.0,
@@ -89,9 +85,6 @@ def build(path=BLEND):
         render_resolution="256",
         wind_speed=5.0,
     )
-    if result != {"FINISHED"}:
-        raise RuntimeError("could not add the demo ocean")
-    scene = bpy.context.scene
     ocean = bpy.context.object
     scene.render.fps = 24
     scene.frame_start, scene.frame_end = 1, 24

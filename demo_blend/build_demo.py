@@ -19,22 +19,15 @@ BLEND = ROOT / "demo_blend" / "ocean_demo.blend"
 
 def build(path=BLEND):
     sys.path.insert(0, str(ROOT / "addon"))
-    import ocean_gerstner
     from ocean_gerstner import cli
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    if not hasattr(bpy.types.Object, "ocean_gerstner"):
-        ocean_gerstner.register()
-    result = bpy.ops.ocean_gerstner.add(
+    scene = cli.add_ocean(
         preset="tropical_swell",
         size=900.0,
         tile_size=300.0,
         vertex_resolution=160,
         render_vertex_resolution=640,
     )
-    if result != {"FINISHED"}:
-        raise RuntimeError("could not add the demo ocean")
-    scene = bpy.context.scene
     cam = scene.camera
     cam.location = (0.0, -20.0, 6.0)
     # Look across the swell with the sun (azimuth 60°, scene_setup) to the right, a few degrees

@@ -192,13 +192,23 @@ def configure(
     scene.render.use_lock_interface = True
 
 
+def add_ocean(**kwargs):
+    """A fresh empty scene with the ocean the Add Ocean operator makes of `kwargs` (with its
+    camera, sun and sky); RuntimeError if the operator refuses them."""
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    _ensure_registered()
+    if bpy.ops.ocean_gerstner.add(**kwargs) != {"FINISHED"}:
+        raise RuntimeError(f"could not add the ocean {kwargs}")
+    return bpy.context.scene
+
+
 def build_preset_scene(preset, model=None, cascades=None, camera_height=None):
     """A fresh empty scene with the preset's ocean, camera, sun and sky; `cascades` overrides
     the cascade count, `camera_height` (m) the camera's height."""
     import bpy
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    _ensure_registered()
     from .blender import presets_io
 
     presets = presets_io.available()
@@ -207,9 +217,7 @@ def build_preset_scene(preset, model=None, cascades=None, camera_height=None):
     kwargs = {"preset": preset} if model is None else {"preset": preset, "model": model}
     if cascades is not None:
         kwargs["cascade_count"] = cascades
-    if bpy.ops.ocean_gerstner.add(**kwargs) != {"FINISHED"}:
-        raise RuntimeError(f"could not build the {preset!r} scene")
-    scene = bpy.context.scene
+    scene = add_ocean(**kwargs)
     if camera_height is not None and scene.camera is not None:
         from .blender import horizon_mesh
 

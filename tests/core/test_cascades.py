@@ -198,12 +198,8 @@ def test_the_summed_blended_surface_has_the_dispersion_relation_s_space_time_spe
     assert checked >= 3
 
 
-def _fd_surface(o, pts, t, h, **kwargs):
-    """∂r/∂x, ∂r/∂y of the summed surface r = x + D(x) by 4th-order central differences."""
-
-    def disp(q):
-        return o.sample(q, t, ("displacement",), **kwargs)["displacement"]
-
+def _fd_tangents(disp, pts, h):
+    """∂r/∂x, ∂r/∂y of r = x + disp(x) by 4th-order central differences."""
     out = []
     for axis in range(2):
         e = np.zeros(2)
@@ -214,6 +210,13 @@ def _fd_surface(o, pts, t, h, **kwargs):
         d[:, axis] += 1
         out.append(d)
     return out
+
+
+def _fd_surface(o, pts, t, h, **kwargs):
+    """The summed surface's tangents."""
+    return _fd_tangents(
+        lambda q: o.sample(q, t, ("displacement",), **kwargs)["displacement"], pts, h
+    )
 
 
 @pytest.mark.parametrize(("chop", "decorrelate"), [(0.0, True), (1.3, True), (1.3, False)])
@@ -257,16 +260,7 @@ def _fd_surface_single(o, c, pts, t):
 
         return upto(c) - upto(c - 1)
 
-    out = []
-    for axis in range(2):
-        e = np.zeros(2)
-        e[axis] = h
-        d = (-disp(pts + 2 * e) + 8 * disp(pts + e) - 8 * disp(pts - e) + disp(pts - 2 * e)) / (
-            12 * h
-        )
-        d[:, axis] += 1
-        out.append(d)
-    return out
+    return _fd_tangents(disp, pts, h)
 
 
 def test_foam_comes_from_the_summed_jacobian():
