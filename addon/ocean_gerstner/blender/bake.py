@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import translate
 from ..core import GridSampler
-from . import floor, sun
+from . import cascade_bake, floor, sun
 from . import mesh as ocean_mesh
 
 BAKE_ROOT = "//ocean_bake"
@@ -51,6 +51,11 @@ class BakeError(ValueError):
 
 def field_file(field, frame, cascade=0):
     return f"{field}_c{cascade}_{frame:04d}.exr"
+
+
+def frame_files(fields, cascades, frame):
+    """The file names of one baked frame: every field of every cascade index."""
+    return [field_file(field, frame, c) for c in cascades for field in fields]
 
 
 def default_dir(obj):
@@ -84,10 +89,14 @@ class Plan:
         self.detail = translate.engine_detail(s, render=True)
         self.n = translate.vertex_count(s, render=True)
         self.foam = translate.foam_settings(s)
-        self.caustics = floor.caustics_wanted(obj, rendering=True)
+        # a textured model's floor shows no caustics (the live updater computes none for it)
+        self.caustics = floor.caustics_wanted(obj, rendering=True) and not self.model.textured
         self.sun = tuple(sun.scene_sun(scene)) if self.caustics else None
         self.fields = ("displacement", "normal") + ("foam",) * (self.foam is not None)
         self.fields += ("caustics",) * self.caustics
+        self.cascade_indices = (0,)
+        if self.model.textured:  # images per cascade, no mesh (blender/cascade_bake.py)
+            self.fields, self.cascade_indices = cascade_bake.FIELDS, range(self.detail.count)
         # A tile bake plays back exactly only where the vertices sit on the tile's nodes (the
         # live mesh is the Fourier sum at its vertices, between nodes too): else the vertex grid.
         rest = ocean_mesh.rest_xy(s.size, self.n)
@@ -123,7 +132,7 @@ class Plan:
         }
 
     def manifest(self, frames, folder):
-        return {
+        manifest = {
             "format": FORMAT_VERSION,
             "object": self.obj.name,
             "folder": folder,
@@ -146,6 +155,9 @@ class Plan:
             "precision": self.precision,
             "files": "{field}_c{cascade}_{frame:04d}.exr",
         }
+        if self.model.textured:
+            manifest.update(cascade_bake.manifest_entries(self))
+        return manifest
 
     @property
     def period(self):
@@ -256,8 +268,10 @@ class _Writer:
         temporary file in the same folder."""
         v = np.asarray(values, dtype=np.float32)
         image, rgba = self._buffer(v.shape[0])
-        # Blender stores rows of constant y, x fastest.
-        rgba[..., :3] = v.transpose(1, 0, 2) if v.ndim == 3 else v.T[..., None]
+        # Blender stores rows of constant y, x fastest; an (R, R, 4) field keeps its alpha.
+        four = v.ndim == 3 and v.shape[2] == 4
+        self.scene.render.image_settings.color_mode = "RGBA" if four else "RGB"
+        rgba[..., : 4 if four else 3] = v.transpose(1, 0, 2) if v.ndim == 3 else v.T[..., None]
         image.pixels.foreach_set(rgba.ravel())
         tmp = _temporary(path)
         try:
@@ -333,10 +347,13 @@ def bake(
     todo = [
         f
         for f in chunk_frames(manifest["frames"], chunk)
-        if not all((out / field_file(name, f)).is_file() for name in plan.fields)
+        if not all(
+            (out / name).is_file() for name in frame_files(plan.fields, plan.cascade_indices, f)
+        )
     ]
     if todo:
-        _bake_frames(plan, out, todo, progress)
+        write = _bake_textured if plan.model.textured else _bake_frames
+        write(plan, out, todo, progress)
     return manifest
 
 
@@ -388,3 +405,18 @@ def _vertex_grid(result, n):
         for name, value in result.items()
         if isinstance(value, np.ndarray)
     }
+
+
+def _bake_textured(plan, out, frames, progress):
+    """A textured model's frames: every cascade's images (cascade_bake.Images) through the same
+    writer, one frame after another."""
+    images = cascade_bake.Images(plan)
+    writer = _Writer(plan.precision)
+    try:
+        for done, frame in enumerate(frames, 1):
+            for field, cascade, pixels in images(frame):
+                writer.write(out / field_file(field, frame, cascade), pixels)
+            if progress is not None:
+                progress(done, len(frames), frame)
+    finally:
+        writer.close()

@@ -11,21 +11,20 @@ nodes only, so its .blend renders on a Blender without this add-on.
 
 Images sample the tile at (x/L + 1/2N) (REPEAT) for a tiled bake, the vertex grid at its pixel
 centres (EXTEND) otherwise, with linear interpolation: the live updater's bilinear gather.
+A textured model (FFT Cascades) plays its per-cascade images on the horizon mesh instead
+(cascade_playback.py).
 """
 
 import bpy
 import numpy as np
 
-from . import bake, floor, runtime, updater
+from .. import translate
+from . import bake, cascade_playback, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
 MODIFIER = "Ocean Bake"
 ATTRIBUTES = {"normal": ocean_mesh.NORMAL_ATTR, "foam": ocean_mesh.FOAM_ATTR}
-
-
-def _image_name(obj, field):
-    return f"{obj.name} Baked {field}"
 
 
 def folder_of(obj):
@@ -50,24 +49,25 @@ def check(obj, scene, read_images=True):
             f"{manifest['checksum'][:12]}, now {plan.checksum[:12]}): re-bake"
         )
     first, last = manifest["frames"]
-    for field in manifest["fields"]:
-        for frame in range(first, last + 1):
-            path = out_dir / bake.field_file(field, frame)
-            if not path.is_file():
-                raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
-        for frame in sorted({first, last}) if read_images else ():
-            _check_readable(out_dir / bake.field_file(field, frame), field, manifest)
+    for cascade in manifest["cascades"]:
+        for field in manifest["fields"]:
+            for frame in range(first, last + 1):
+                path = out_dir / bake.field_file(field, frame, cascade["index"])
+                if not path.is_file():
+                    raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
+            for frame in sorted({first, last}) if read_images else ():
+                path = out_dir / bake.field_file(field, frame, cascade["index"])
+                _check_readable(path, field, cascade["resolution"])
     return manifest
 
 
-def _check_readable(path, field, manifest):
+def _check_readable(path, field, want):
     image = bpy.data.images.load(str(path), check_existing=False)
     try:
         size = tuple(image.size)
         has_data = image.has_data or size != (0, 0)
     finally:
         bpy.data.images.remove(image)
-    want = manifest["cascades"][0]["resolution"]
     if field == "caustics":  # caustics are at most floor.MAX_CAUSTIC_RESOLUTION wide
         want = min(want, floor.MAX_CAUSTIC_RESOLUTION)
     if not has_data or size != (want, want):
@@ -91,9 +91,12 @@ def use_baked(obj, scene):
     missing, incomplete, corrupt or stale)."""
     manifest = check(obj, scene)
     s = obj.ocean_gerstner
+    if translate.model_of(s).textured:
+        cascade_playback.use_baked(obj, scene, manifest)
+        return
     n = manifest["parameters"]["vertices"]
     with runtime.suspended():
-        images = {f: _sequence(obj, f, manifest) for f in manifest["fields"]}
+        images = {f: sequences.load(obj, f, manifest) for f in manifest["fields"]}
         _rest_mesh(obj.data, s.size, n)
         group = _node_group(obj, manifest, images)
         mod = obj.modifiers.get(MODIFIER) or obj.modifiers.new(MODIFIER, "NODES")
@@ -128,22 +131,6 @@ def _rest_mesh(mesh, size, n):
     ocean_mesh.write(mesh, co, up, np.zeros(n * n, np.float32))
 
 
-def _sequence(obj, field, manifest):
-    """The image sequence of one baked field, by the manifest's (relative) folder."""
-    name = _image_name(obj, field)
-    old = bpy.data.images.get(name)
-    if old is not None:
-        bpy.data.images.remove(old)
-    first = manifest["frames"][0]
-    path = f"{manifest['folder']}/{bake.field_file(field, first)}"
-    image = bpy.data.images.load(bpy.path.abspath(path), check_existing=False)
-    image.name = name
-    image.filepath = path  # stays relative to the .blend
-    image.source = "SEQUENCE"
-    image.colorspace_settings.name = "Non-Color"
-    return image
-
-
 def _node_group(obj, manifest, images):
     name = f"{obj.name} {MODIFIER}"
     group = bpy.data.node_groups.get(name)
@@ -164,21 +151,11 @@ def _node_group(obj, manifest, images):
     b.link(out(b.node("GeometryNodeInputPosition", -1100, -200), "Position"), inp(uv, "Vector"))
     inp(uv, "Vector_001").default_value = (scale, scale, 0.0)
     inp(uv, "Vector_002").default_value = (0.5 / res - ox * scale, 0.5 / res - oy * scale, 0.0)
-    frame = out(b.node("GeometryNodeInputSceneTime", -1100, -400), "Frame")
-    first, last = manifest["frames"]
-    loop = manifest.get("loop_frames") or 0
-    if loop and last - first + 1 >= loop:  # play the baked loop again and again
-        wrapped = b.math("FLOORED_MODULO", b.math("SUBTRACT", frame, float(first)), float(loop))
-        frame = b.math("ADD", wrapped, float(first))
+    frame = sequences.frame_socket(b, manifest)
     extension = "REPEAT" if cascade["tiled"] else "EXTEND"
 
     def texture(field, y):
-        tex = b.node("GeometryNodeImageTexture", -600, y, interpolation="Linear")
-        tex.extension = extension
-        inp(tex, "Image").default_value = images[field]
-        b.link(out(uv, "Vector"), inp(tex, "Vector"))
-        b.link(frame, inp(tex, "Frame"))
-        return out(tex, "Color")
+        return sequences.gn_texture(b, images[field], out(uv, "Vector"), frame, extension, -600, y)
 
     # The lookups read Position: attributes first, displacement last (after Set Position the
     # Position field would be the displaced one).
@@ -208,15 +185,7 @@ def _node_group(obj, manifest, images):
 
 
 def _show_caustics(obj, image, manifest):
-    first, last = manifest["frames"]
     mat = floor.find_floor(obj).data.materials[0]
     node = mat.node_tree.nodes.get("Caustics") if mat and mat.node_tree else None
-    if node is None:
-        return
-    node.image = image
-    user = node.image_user
-    user.frame_start = first
-    user.frame_offset = first - 1
-    user.frame_duration = manifest.get("loop_frames") or (last - first + 1)
-    user.use_cyclic = bool(manifest.get("loop_frames"))
-    user.use_auto_refresh = True
+    if node is not None:
+        sequences.play(node, image, manifest)
