@@ -160,3 +160,92 @@ def test_missing_corrupt_and_stale_bakes_are_named(scene, tmp_path):
     proc = run_python(code, env={"PYTHONPATH": ""}, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (tmp_path / "stock_0003.png").is_file()
+
+
+def _debug_cascades(tmp_path):
+    """moderate_sea as FFT Cascades over frames 1-6, from straight above (orthographic), shaded
+    by an emission of the Cascade Surface group's (normal.xy/2 + 1/2, foam): noise-free, and
+    sensitive to the displacement (where each pixel's rest point lands), the normals and foam."""
+    import bpy
+
+    args = dict(preset="moderate_sea", model="CASCADES", add_camera=False, add_sky=False)
+    assert bpy.ops.ocean_gerstner.add(**args) == {"FINISHED"}
+    obj = bpy.data.objects["Ocean"]
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 6
+    cam = bpy.data.objects.new("Top", bpy.data.cameras.new("Top"))
+    scene.collection.objects.link(cam)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 60.0
+    cam.location = (3.0, -2.0, 40.0)
+    scene.camera = cam
+    scene.render.engine = "CYCLES"
+    scene.cycles.device, scene.cycles.samples, scene.cycles.use_denoising = "CPU", 4, False
+    scene.render.resolution_x = scene.render.resolution_y = 96  # before the shading: it
+    scene.render.resolution_percentage = 100  # depends on the width (pixel footprint)
+    scene.view_settings.view_transform = "Standard"
+    scene.render.image_settings.file_format = "PNG"
+    scene.frame_set(1)  # the horizon mesh centred under the camera, its shading attached
+    _probe_cascades(obj)
+    return obj, scene
+
+
+def _probe_cascades(obj):
+    """Replace obj's material by an emission of its Cascade Surface group's outputs."""
+    import bpy
+
+    from ocean_gerstner.blender import cascade_textures
+    from ocean_gerstner.blender.nodes import NodeBuilder, group_output, inp, out
+
+    surface = obj.active_material.node_tree.nodes[cascade_textures.NODE].node_tree
+    mat = bpy.data.materials.new("debug")
+    mat.use_nodes = True
+    mat.node_tree.nodes.clear()
+    b = NodeBuilder(mat.node_tree)
+    group = b.node("ShaderNodeGroup", node_tree=surface)
+    group.name = cascade_textures.NODE  # the add-on keeps this shading: it is attached
+    half = b.node("ShaderNodeVectorMath", operation="MULTIPLY_ADD")
+    b.link(group_output(group, "Normal"), inp(half, "Vector"))
+    inp(half, "Vector_001").default_value = inp(half, "Vector_002").default_value = (0.5,) * 3
+    xyz = b.node("ShaderNodeSeparateXYZ")
+    b.link(out(half, "Vector"), inp(xyz, "Vector"))
+    rgb = b.node("ShaderNodeCombineXYZ")
+    b.link(out(xyz, "X"), inp(rgb, "X"))
+    b.link(out(xyz, "Y"), inp(rgb, "Y"))
+    b.link(group_output(group, "Foam"), inp(rgb, "Z"))
+    emit = b.node("ShaderNodeEmission")
+    b.link(out(rgb, "Vector"), inp(emit, "Color"))
+    b.link(out(emit, "Emission"), inp(b.node("ShaderNodeOutputMaterial"), "Surface"))
+    obj.data.materials[0] = mat
+
+
+def test_stock_blender_renders_a_cascade_bake_like_the_live_addon(scene, tmp_path):
+    import bpy
+
+    from ocean_gerstner.blender import bake
+
+    obj, scene = _debug_cascades(tmp_path)
+    blend = tmp_path / "ocean.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    shots = (1, 6)
+    live = {}
+    for frame in shots:
+        scene.frame_set(frame)
+        scene.render.filepath = str(tmp_path / f"live_{frame:04d}.png")
+        bpy.ops.render.render(write_still=True)
+        live[frame] = read_png(tmp_path / f"live_{frame:04d}.png")
+    bake.bake(obj, scene)
+    assert bpy.ops.ocean_gerstner.playback(mode="BAKED") == {"FINISHED"}
+    _probe_cascades(obj)  # switching rebuilt the add-on's water material and its surface group
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    code = RENDER.format(blend=str(blend), frames=shots, out=str(tmp_path))
+    proc = run_python(code, env={"PYTHONPATH": ""}, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "ocean_gerstner modules: []" in proc.stdout
+    worst = []
+    for frame in shots:
+        stock = read_png(tmp_path / f"stock_{frame:04d}.png")
+        worst.append(np.abs(live[frame] - stock).max() * 255)
+        assert live[frame].std() > 0.02  # a textured picture, not a blank one
+    print(f"cascade bake (half), stock vs live: max pixel difference {worst} /255 at {shots}")
+    assert max(worst) <= 2.0
+    assert np.abs(live[1] - live[6]).max() > 0.1  # animated, not one frame repeated

@@ -1,8 +1,9 @@
 """Baked playback of a textured model (FFT Cascades) with stock nodes only.
 
-The horizon mesh is frozen where the live add-on last centred it (it cannot re-centre without
-the add-on: a camera that travels far needs the live add-on or a re-bake): its positions go
-back to the rest positions (`ocean_rest`), and a Geometry Nodes modifier displaces it from the
+The horizon mesh is frozen as a live render at the moment of switching draws it: centred under
+the scene camera (not the viewport's eye), at the render's detail. Without the add-on it cannot
+re-centre: a camera that travels far needs the live add-on or a re-bake. Its positions go back
+to the rest positions (`ocean_rest`), and a Geometry Nodes modifier displaces it from the
 baked `displacement_c<k>` sequences exactly as the live ImageDisplacement does: per cascade
 offset_c = T_c(x) for the unblended largest cascade, else mask·(cos Φ·T_c(x) + sin Φ·T_c(x + o_c))
 with T_c image A's RGB at uv = (x + shift)/L_c + ½ texel (REPEAT, linear) and cos Φ, sin Φ, mask
@@ -27,9 +28,8 @@ _LIVE = dict(zip(FIELDS, ("A", "B"), strict=True))  # baked field -> live image 
 def use_baked(obj, scene, manifest):
     """Freeze obj's horizon mesh at rest and play `manifest`'s bake on it (BakeError-free: the
     bake was checked by playback.check)."""
+    _render_mesh(obj, scene)
     s = obj.ocean_gerstner
-    if s.playback == "LIVE":  # the mesh, its attributes and the shading of the current settings
-        updater.update_object(obj, scene, force=True, raise_errors=True)
     with runtime.suspended():
         nodes = _material_nodes(obj, manifest)  # before the sequences replace the images they name
         images = {
@@ -45,6 +45,22 @@ def use_baked(obj, scene, manifest):
             sequences.play(node, images[key], manifest)
         s.playback = "BAKED"
     runtime.clear()
+
+
+def _render_mesh(obj, scene):
+    """Build obj's horizon mesh, attributes and live shading for the current settings as a
+    render would (re-bakes too: the blend attributes depend on the settings)."""
+    s, was = obj.ocean_gerstner, obj.ocean_gerstner.playback
+    s.playback = "LIVE"  # the handler skips baked oceans
+    runtime.clear()  # a fresh horizon state: every part rebuilt
+    rendering, runtime.flags.rendering = runtime.flags.rendering, True
+    try:
+        updater.update_object(obj, scene, force=True, raise_errors=True)
+    except Exception:
+        s.playback = was
+        raise
+    finally:
+        runtime.flags.rendering = rendering
 
 
 def _rest_positions(mesh):
