@@ -1,7 +1,8 @@
 """Bake an ocean's per-frame fields to OpenEXR image sequences that stock Blender plays back.
 
 Per frame and field: `<dir>/<field>_c<k>_####.exr` with `<dir>` = `//ocean_bake/<object>/`
-beside the .blend (k = cascade index: 0, one tile). Fields are those the scene uses:
+beside the .blend (k = cascade index: 0, one tile; FFT Cascades bake one displacement and one
+slope image per cascade instead, cascade_bake.py). Fields are those the scene uses:
 displacement xyz, the unit normal, foam (with persistence) and, with a floor showing them,
 caustics. A tiled model (FFT) whose vertices sit on its nodes bakes its periodic tile
 ([x, y] = node (x·L/N, y·L/N)); other meshes and models bake the vertex grid ([i, j] = vertex

@@ -3,6 +3,7 @@ the Bake panel, which warns when the bake no longer matches the settings."""
 
 import bpy
 
+from .. import translate
 from . import bake, playback
 from .oceans import active_ocean
 
@@ -109,6 +110,13 @@ class _Bake:
                 OCEAN_GERSTNER_OT_playback.bl_idname, text=text, depress=s.playback == mode
             )
             op.mode = mode
+        if s.playback == "BAKED" and translate.model_of(s).textured:
+            # stock nodes cannot re-centre the horizon mesh (cascade_playback.py)
+            col = layout.column(align=True)
+            col.label(
+                text="Horizon fixed where the camera was when Baked was switched on:", icon="INFO"
+            )
+            col.label(text="a camera travelling far needs Live or a re-bake")
         message = playback.stale_message(obj, context.scene)
         if message and (s.playback == "BAKED" or "other settings" in message):
             box = layout.box()
