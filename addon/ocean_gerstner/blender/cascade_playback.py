@@ -12,7 +12,6 @@ skipped cascade's image is not read. The water material's "Cascade Surface" grou
 baked A and B sequences instead of the live images (image user at the scene frame).
 """
 
-import bpy
 import numpy as np
 
 from .. import translate
@@ -21,7 +20,6 @@ from .cascade_bake import FIELDS
 from .mesh import REST_ATTR
 from .nodes import NodeBuilder, group_input, group_output, inp, out
 
-MODIFIER = "Ocean Bake"  # the name playback.use_live removes
 _LIVE = dict(zip(FIELDS, ("A", "B"), strict=True))  # baked field -> live image of the cascade
 
 
@@ -39,8 +37,7 @@ def use_baked(obj, scene, manifest):
         }
         _rest_positions(obj.data)
         group = _node_group(obj, manifest, images)
-        mod = obj.modifiers.get(MODIFIER) or obj.modifiers.new(MODIFIER, "NODES")
-        mod.node_group = group
+        sequences.use_group(obj, group)
         for node, key in nodes:
             sequences.play(node, images[key], manifest)
         s.playback = "BAKED"
@@ -88,13 +85,7 @@ def _lookup(b, image, rest, cascade, shift, frame, x, y):
 
 
 def _node_group(obj, manifest, images):
-    name = f"{obj.name} {MODIFIER}"
-    group = bpy.data.node_groups.get(name)
-    if group is not None:
-        bpy.data.node_groups.remove(group)
-    group = bpy.data.node_groups.new(name, "GeometryNodeTree")
-    group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    group.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    group = sequences.new_group(obj)
     b = NodeBuilder(group)
     gin = b.node("NodeGroupInput", -1200, 0)
     gout = b.node("NodeGroupOutput", 1400, 0)

@@ -23,7 +23,7 @@ from . import bake, cascade_playback, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
-MODIFIER = "Ocean Bake"
+MODIFIER = sequences.MODIFIER
 ATTRIBUTES = {"normal": ocean_mesh.NORMAL_ATTR, "foam": ocean_mesh.FOAM_ATTR}
 
 
@@ -99,8 +99,7 @@ def use_baked(obj, scene):
         images = {f: sequences.load(obj, f, manifest) for f in manifest["fields"]}
         _rest_mesh(obj.data, s.size, n)
         group = _node_group(obj, manifest, images)
-        mod = obj.modifiers.get(MODIFIER) or obj.modifiers.new(MODIFIER, "NODES")
-        mod.node_group = group
+        sequences.use_group(obj, group)
         if "caustics" in images and floor.find_floor(obj) is not None:
             _show_caustics(obj, images["caustics"], manifest)
         s.playback = "BAKED"
@@ -132,13 +131,7 @@ def _rest_mesh(mesh, size, n):
 
 
 def _node_group(obj, manifest, images):
-    name = f"{obj.name} {MODIFIER}"
-    group = bpy.data.node_groups.get(name)
-    if group is not None:
-        bpy.data.node_groups.remove(group)
-    group = bpy.data.node_groups.new(name, "GeometryNodeTree")
-    group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    group.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    group = sequences.new_group(obj)
     b = NodeBuilder(group)
     gin = b.node("NodeGroupInput", -1200, 0)
     gout = b.node("NodeGroupOutput", 900, 0)

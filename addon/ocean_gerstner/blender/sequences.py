@@ -7,6 +7,27 @@ import bpy
 from . import bake
 from .nodes import inp, out
 
+MODIFIER = "Ocean Bake"  # the Geometry Nodes modifier that plays a bake
+
+
+def new_group(obj):
+    """A fresh "<object> Ocean Bake" Geometry Nodes group with a Geometry input and output
+    (replacing an older one)."""
+    name = f"{obj.name} {MODIFIER}"
+    group = bpy.data.node_groups.get(name)
+    if group is not None:
+        bpy.data.node_groups.remove(group)
+    group = bpy.data.node_groups.new(name, "GeometryNodeTree")
+    group.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    group.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    return group
+
+
+def use_group(obj, group):
+    """obj's bake modifier (made if missing) runs `group`."""
+    mod = obj.modifiers.get(MODIFIER) or obj.modifiers.new(MODIFIER, "NODES")
+    mod.node_group = group
+
 
 def image_name(obj, field, cascade=0):
     return f"{obj.name} Baked {field}" + (f" c{cascade}" if cascade else "")
