@@ -97,17 +97,17 @@ def _progress(name):
     return report
 
 
-def _overall_progress(name, out, fields, frames):
+def _overall_progress(name, out, fields, cascades, frames):
     """A callable printing how many of `frames` are complete on disk (every process's work),
     when that has changed, and the rate since it was made."""
     from .blender import bake
 
     start = time.perf_counter()
-    before = shown = len(frames) - len(bake.missing_frames(out, fields, frames))
+    before = shown = len(frames) - len(bake.missing_frames(out, fields, cascades, frames))
 
     def report(*_):
         nonlocal shown
-        done = len(frames) - len(bake.missing_frames(out, fields, frames))
+        done = len(frames) - len(bake.missing_frames(out, fields, cascades, frames))
         if done != shown:
             shown = done
             rate = (done - before) / max(time.perf_counter() - start, 1e-9)
@@ -156,7 +156,10 @@ def run(args, open_blend, build_preset_scene):
             subprocess.Popen(base + ["--chunk", f"{i}/{jobs}"], stdout=subprocess.DEVNULL)
             for i in range(2, jobs + 1)
         ]
-        report = _overall_progress(obj.name, out, manifest["fields"], range(first, last + 1))
+        cascades = [c["index"] for c in manifest["cascades"]]
+        report = _overall_progress(
+            obj.name, out, manifest["fields"], cascades, range(first, last + 1)
+        )
         try:
             bake.bake(obj, scene, (first, last), folder, precision, (1, jobs), progress=report)
             while any(p.poll() is None for p in procs):
