@@ -29,8 +29,8 @@ def _steady(depth=math.inf, reach=16.0, **kwargs):
     return w, t, np.array([U * t, 0.0])
 
 
-def _height(w, t, pts):
-    return w.evaluate(pts, t, ("displacement",))["displacement"][:, 2]
+def _height(w, t, pts, exact=False):
+    return w.evaluate(pts, t, ("displacement",), exact=exact)["displacement"][:, 2]
 
 
 def _edge_angle(depth, lo, hi, r_range=(6.0, 16.0)):
@@ -215,14 +215,16 @@ def test_foam_trail_decays_with_its_decay_time():
 
 
 def test_gradient_is_the_slope_of_the_height():
+    # Of the emissions' sum (the tables' radial fields); a steady frame's boat-frame table
+    # interpolates height and gradient each from these (test_steady_table_*).
     w, t, src = _steady(reach=4.0)
     pts = src + np.random.default_rng(1).uniform([-3, -2], [0.5, 2], (300, 2)) * WAVELENGTH
     d = 0.02
     fd = np.stack(
-        [(_height(w, t, pts + e) - _height(w, t, pts - e)) / (2 * d) for e in ([d, 0], [0, d])],
+        [(_height(w, t, pts + e, True) - _height(w, t, pts - e, True)) / (2 * d) for e in ([d, 0], [0, d])],
         axis=1,
     )
-    grad = w.evaluate(pts, t, ("gradient",))["gradient"]
+    grad = w.evaluate(pts, t, ("gradient",), exact=True)["gradient"]
     assert np.abs(grad - fd).max() < 0.02 * np.abs(fd).max()
 
 

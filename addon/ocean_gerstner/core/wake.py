@@ -34,6 +34,13 @@ scales with the path within that window and the region its rings reach, not with
 frame's cost is one (emission, point) pair per point in an emission's reach, summed in float32
 in blocks of consecutive emissions.
 
+Steady frames. When every emission of a frame lies on a straight track at one speed (within
+_STEADY_TOL of the shortest wave that matters, `wake_steady.shortest_wave`) and none is faded by
+the path's ends, the wake is a fixed pattern in the source's frame: it is tabulated once per
+speed by the same sum (`wake_steady.BoatFrameTable`) and a frame gathers it bilinearly at the
+points, at a cost of the points alone. Any other frame (turns, speed changes, the start-up
+within the history) sums the emissions; `evaluate(..., exact=True)` always does.
+
 Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
 e^{−age/foam_decay}, normalised by the distance the source travelled so a steady track is a
 smooth trail of peak 1 at the bow: foam = min(1, Σ ℓ_j/(√π w_j)·e^{−a_j/τ_f}·e^{−r_j²/w_j²}).
@@ -43,7 +50,9 @@ import math
 
 import numpy as np
 
-from . import bessel, checks, dispersion, phase
+from collections import OrderedDict
+
+from . import bessel, checks, dispersion, phase, wake_steady
 
 FIELDS = ("displacement", "gradient", "normal", "foam")
 DEFAULT_MEMORY_BUDGET = 512 * 2**20  # bytes of tables and per-frame profiles
@@ -59,6 +68,10 @@ _RUN = 4  # consecutive emissions evaluated as one block (like-sized reaches: li
 _FOAM_RUN = 32  # the same for foam streaks: narrow, a run's box holds few points
 _BUILD_ROWS = 256  # r nodes per block of the table's build: bounds its Bessel temporaries
 _GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up to the step
+# Steady: emissions within λ_s/(2π·100) of the straight track. An emission off it by δ shifts
+# its ring by δ, a phase error of 2π·δ/λ ≤ 1 % of any wave's amplitude down to λ_s.
+_STEADY_TOL = 0.01 / (2.0 * math.pi)
+_STEADY_TABLES = 2  # boat-frame tables kept (one per speed; least recently used dropped)
 
 
 def _check(name, value, low, high, unit, low_open=False):
@@ -188,6 +201,11 @@ class KelvinWake:
         # as the arithmetic (so evaluate one KelvinWake from one thread at a time).
         self._work = [np.empty(_PAIRS, np.float32) for _ in range(4)]
         self._work += [np.empty(_PAIRS, np.int32), np.empty((2 * fields, _PAIRS), np.float32)]
+        self._steady_tol = _STEADY_TOL * wake_steady.shortest_wave(b)
+        # Speeds rounded to steps that move the oldest emission by at most half the tolerance.
+        self._speed_step = self._steady_tol / self.history
+        self._table_spacing = wake_steady.shortest_wave(b) / wake_steady.NODES_PER_WAVE
+        self._tables = OrderedDict()
 
     def _emissions(self, t):
         """Ages with a source on the path at t − age: their indices into `ages`, time weights
@@ -221,10 +239,37 @@ class KelvinWake:
         lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
-    def evaluate(self, points_xy, t, fields=FIELDS):
+    def steady(self, t):
+        """(speed m/s, heading unit (2,)) if the frame at t is steady (every emission on a
+        straight track at one speed within the tolerance, none faded by the path's ends, and
+        its table within wake_steady.MAX_NODES: its wake is then gathered from the boat-frame
+        table), else None."""
+        return self._steady(*self._emissions(checks.time(t))[:3])
+
+    def _steady(self, live, weights, pos):
+        if len(live) != len(self.ages) or not np.array_equal(weights, self._weights):
+            return None  # start-up or end within the history: the ramps weigh emissions
+        chord = pos[0] - pos[-1]  # ages[0] = 0 (the source now), ages[-1] = history
+        length = math.hypot(*chord)
+        speed = round(length / self.history / self._speed_step) * self._speed_step
+        heading = chord / length if length > 0 else np.array([1.0, 0.0])
+        track = pos[0] - np.outer(self.ages, speed * heading)
+        if np.abs(pos - track).max() > self._steady_tol:
+            return None
+        nx, ny = wake_steady.node_counts(*self._table_box(speed), self._table_spacing)
+        return (speed, heading) if nx * ny <= wake_steady.MAX_NODES else None
+
+    def _table_box(self, speed):
+        """(x_lo, x_hi, y_max) of the steady wake's support in the boat frame: the emissions'
+        reaches around their places on the track, (−speed·age, 0)."""
+        x = -speed * self.ages
+        return float((x - self._reach).min()), float((x + self._reach).max()), self._reach.max()
+
+    def evaluate(self, points_xy, t, fields=FIELDS, exact=False):
         """The wake at world points (M, 2) and time t (s): "displacement" (M, 3) m (horizontal
         × choppiness), "gradient" (M, 2) of the height, "normal" (M, 3) unit normal of the
-        wake's height field alone, "foam" (M,) in [0, 1]."""
+        wake's height field alone, "foam" (M,) in [0, 1]. Steady frames gather the waves from
+        a boat-frame table (see `steady`) unless `exact`; the foam is always summed."""
         fields = checks.fields(fields, FIELDS)
         pts, t = checks.points(points_xy), checks.time(t)
         m = len(pts)
@@ -233,12 +278,14 @@ class KelvinWake:
         horizontal = "displacement" in fields and self.choppiness > 0
         packed = self._packed if slopes or horizontal else self._packed_height
         # Rows: height, then x and y of each radial field (slope, horizontal displacement).
-        acc = np.zeros((2 * (len(packed) // 2) - 1, m))
+        rows = 2 * (len(packed) // 2) - 1
+        acc = np.zeros((rows, m))
         if slopes or "displacement" in fields:
-            weight = (weights * self.draft).astype(np.float32)
-            for idx, sel in _blocks(pts, pos, self._reach[live]):
-                block = pts[idx], pos[sel], live[sel], weight[sel], packed, self._work
-                acc[:, idx] += self._wave_block(*block)
+            steady = None if exact else self._steady(live, weights, pos)
+            if steady is None:
+                acc = self._wave_sum(pts, live, weights, pos, packed)
+            else:
+                acc = self._from_table(pts, pos[0], *steady)[:rows]
         height, grad = acc[0], acc[1:3].T
         horiz = acc[3:5].T if horizontal else np.zeros((m, 2))
         out = {}
@@ -253,6 +300,48 @@ class KelvinWake:
             no_foam = self.foam_decay == 0
             out["foam"] = np.zeros(m) if no_foam else self._foam(pts, live, weights, pos, speed)
         return out
+
+    def _wave_sum(self, pts, live, weights, pos, packed):
+        """(2·F − 1, M) float64 rows at pts from the emissions `live` at `pos`."""
+        acc = np.zeros((2 * (len(packed) // 2) - 1, len(pts)))
+        weight = (weights * self.draft).astype(np.float32)
+        for idx, sel in _blocks(pts, pos, self._reach[live]):
+            block = pts[idx], pos[sel], live[sel], weight[sel], packed, self._work
+            acc[:, idx] += self._wave_block(*block)
+        return acc
+
+    def _from_table(self, pts, source, speed, heading):
+        """The rows at pts of the steady wake of a source at `source` with this speed and
+        heading: pts into its frame, the table gathered, vectors turned back to world axes."""
+        table = self._table(speed)
+        ex, ey = heading
+        d = pts - source
+        local = np.column_stack([d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey])
+        acc = table(local)
+        for r in range(1, table.rows, 2):  # (x', y') pairs → (x, y)
+            along, across = acc[r].copy(), acc[r + 1]
+            acc[r] = along * ex - across * ey
+            acc[r + 1] = along * ey + across * ex
+        return acc
+
+    def _table(self, speed):
+        """The boat-frame table of the steady wake at `speed`, built by the exact sum along
+        the straight track (source at the origin, heading +x) on first use."""
+        table = self._tables.get(speed)
+        if table is None:
+            pos = np.column_stack([-speed * self.ages, np.zeros(len(self.ages))])
+            live = np.arange(len(self.ages))
+            table = wake_steady.BoatFrameTable(
+                lambda nodes: self._wave_sum(nodes, live, self._weights, pos, self._packed),
+                *self._table_box(speed),
+                self._table_spacing,
+            )
+            self._tables[speed] = table
+            self.table_bytes += table.nbytes
+            if len(self._tables) > _STEADY_TABLES:
+                self.table_bytes -= self._tables.popitem(last=False)[1].nbytes
+        self._tables.move_to_end(speed)
+        return table
 
     def _wave_block(self, p, src, ages, weight, packed, work):
         """(2·F − 1, P): the height and the x and y of the radial fields (slope, horizontal

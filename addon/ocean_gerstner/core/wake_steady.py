@@ -1,0 +1,82 @@
+"""A steady wake as a fixed pattern in its source's frame: tabulated once on a grid, gathered
+bilinearly per frame.
+
+A source that has moved in a straight line at a constant speed U for the whole history carries
+a wake that only translates and turns with it. Its fields at boat-frame points (x' along the
+heading, the source at the origin, y' to port) are tabulated once at grid nodes by the exact sum
+(`fill`), over y' ≥ 0 only: the pattern is symmetric about the track, so the height, the x'
+slope and the x' displacement are even in y' and their y' components odd.
+
+Spacing. Bilinear interpolation of a wave of length λ on a grid of step h errs by at most
+≈ (π·h/λ)²/2 of its amplitude. The patch's spectrum e^{−k²b²/4} sets the shortest wave that
+matters: at k·b = 4 it is e^{−4} ≈ 1.8 % of its peak, so waves shorter than λ_s = π·b/2 carry
+under 2 % of the pattern; at h = λ_s/`NODES_PER_WAVE` the interpolation errs by
+(π/16)²/2 ≈ 1.9 % of a λ_s wave's (already small) amplitude and less for every longer one
+(tests/core/test_wake.py measures 0.1–0.5 % of the peak).
+"""
+
+import math
+
+import numpy as np
+
+NODES_PER_WAVE = 16  # grid nodes per shortest wave λ_s
+MAX_NODES = 2**21  # a table's nodes: 40 MiB, some seconds of exact sums to fill
+_FILL_NODES = 2**16  # nodes per call of `fill`: bounds its temporaries
+ODD_ROWS = (2, 4)  # rows odd in y': the y' slope, the y' displacement
+
+
+def shortest_wave(radius):
+    """λ_s (m): the shortest wave a patch of this radius makes with more than 2 % amplitude."""
+    return math.pi * radius / 2.0
+
+
+def node_counts(x_lo, x_hi, y_max, spacing):
+    """(nx, ny): the nodes along x' and y' of a table over [x_lo, x_hi] × [0, y_max]."""
+    return max(2, math.ceil((x_hi - x_lo) / spacing) + 1), max(2, math.ceil(y_max / spacing) + 1)
+
+
+class BoatFrameTable:
+    """Rows of a steady wake's fields tabulated at nodes x' = x_lo + i·h, y' = j·h covering
+    [x_lo, x_hi] × [0, y_max]; `fill(nodes (P, 2))` returns them (R, P) in float64 (the exact
+    sum), kept as float32. Outside the box every field is zero (the wake's exact support)."""
+
+    def __init__(self, fill, x_lo, x_hi, y_max, spacing):
+        self.h, self.x_lo = spacing, x_lo
+        self.nx, self.ny = node_counts(x_lo, x_hi, y_max, spacing)
+        ys = np.arange(self.ny) * spacing
+        # Node-major (P, R): one take fetches every row of a corner. Filled in slabs of whole
+        # x' columns (node i·ny + j), each a compact region for the sum's culling.
+        slabs = []
+        step = max(1, _FILL_NODES // self.ny)
+        for i in range(0, self.nx, step):
+            xs = x_lo + np.arange(i, min(i + step, self.nx)) * spacing
+            nodes = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+            slabs.append(fill(nodes).T.astype(np.float32))
+        self._table = np.concatenate(slabs)
+        self.rows = self._table.shape[1]
+        self.nbytes = self._table.nbytes
+
+    def __call__(self, local):
+        """(R, M) float64 fields at boat-frame points `local` (M, 2)."""
+        out = np.zeros((self.rows, len(local)))
+        u = (local[:, 0] - self.x_lo) / self.h
+        v = np.abs(local[:, 1]) / self.h
+        idx = np.flatnonzero((u >= 0) & (u <= self.nx - 1) & (v <= self.ny - 1))
+        if not idx.size:
+            return out
+        u, v = u[idx], v[idx]
+        i = np.minimum(np.floor(u), self.nx - 2)
+        j = np.minimum(np.floor(v), self.ny - 2)
+        fx, fy = u - i, v - j
+        base = i.astype(np.int64) * self.ny + j.astype(np.int64)
+        corners = base[:, None] + np.array([0, self.ny, 1, self.ny + 1])
+        weights = np.stack([(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], 1)
+        values = np.take(self._table, corners, axis=0)  # (K, 4, R)
+        # einsum, not matmul (no BLAS threads woken for a small product), in the table's
+        # float32: mixed with float64 weights it runs ~4× slower.
+        out[:, idx] = np.einsum("kc,kcr->rk", weights.astype(np.float32), values)
+        starboard = local[:, 1] < 0
+        for row in ODD_ROWS:
+            if row < self.rows:
+                out[row, starboard] = -out[row, starboard]
+        return out
