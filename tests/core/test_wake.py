@@ -1,6 +1,7 @@
 """Kelvin wakes, measured from the computed surface: hydrostatics of a still patch, Havelock's
 steady integral as a second method, the wedge angle in deep and shallow water, the transverse
-wavelength, decay, symmetry, the foam trail, purity of frames and the argument checks."""
+wavelength, decay, symmetry, the foam trail, purity of frames and the argument checks; steady
+frames' boat-frame tables against the exact sum, and the frames that must not use them."""
 
 import functools
 import math
@@ -8,11 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import dispersion, wake
+from ocean_gerstner.core import dispersion, wake, wake_steady
 
 G = dispersion.GRAVITY
 U, RADIUS, DRAFT = 4.0, 2.5, 0.1  # Froude number on the radius U/sqrt(g·b) ≈ 0.8
 WAVELENGTH = 2 * math.pi * U**2 / G  # the transverse wavelength Kelvin's theory predicts
+# Wavelengths of the longest steady wake here whose boat-frame table fits MAX_NODES (1.5 M
+# nodes; the 16 of the far-field tests would need 7.6 M: those frames sum the emissions).
+TABLE_REACH = 7.0
+# Bilinear interpolation's bound on a wave of length λ_s at NODES_PER_WAVE nodes: (πh/λ)²/2.
+TABLE_BOUND = (math.pi / wake_steady.NODES_PER_WAVE) ** 2 / 2
 
 
 @functools.cache
@@ -169,9 +175,24 @@ def test_supercritical_wedge_narrows_and_loses_its_transverse_waves():
     assert rms[2.0] < 0.1 * rms[0.0]
 
 
-def test_transverse_wavelength_and_decay_along_the_track():
-    w, t, src = _steady()
-    x = np.arange(2.0, 10.0, 1 / 64) * WAVELENGTH
+def _table_wake(depth=math.inf):
+    w, t, src = _steady(depth, TABLE_REACH)
+    assert w.steady(t) is not None  # the tests using it measure the table path
+    return w, t, src
+
+
+def test_table_path_wedge_is_kelvins():
+    _table_wake()
+    edge, top = _edge_angle(math.inf, 10.0, 30.0, (4.0, TABLE_REACH))
+    print(f"table path: edge {edge:.2f}° (Kelvin 19.47°), amplitude maximum at {top:.2f}°")
+    assert abs(edge - math.degrees(math.asin(1 / 3))) <= 1.0
+
+
+@pytest.mark.parametrize(("reach", "x_max"), [(16.0, 10.0), (TABLE_REACH, 6.0)])
+def test_transverse_wavelength_and_decay_along_the_track(reach, x_max):
+    w, t, src = _steady(reach=reach)
+    assert (w.steady(t) is None) == (reach > TABLE_REACH)  # exact sum, table path
+    x = np.arange(2.0, x_max, 1 / 64) * WAVELENGTH
     h = _height(w, t, np.stack([src[0] - x, np.zeros_like(x)], axis=1))
     up = np.flatnonzero((h[:-1] < 0) & (h[1:] >= 0))
     crossing = x[up] - h[up] * (x[up + 1] - x[up]) / (h[up + 1] - h[up])
@@ -187,10 +208,11 @@ def test_transverse_wavelength_and_decay_along_the_track():
     assert -0.65 < slope < -0.35
 
 
-def test_pattern_is_symmetric_about_the_track():
-    w, t, src = _steady()
+@pytest.mark.parametrize(("reach", "behind", "aside"), [(16.0, 12, 6), (TABLE_REACH, 6, 4)])
+def test_pattern_is_symmetric_about_the_track(reach, behind, aside):
+    w, t, src = _steady(reach=reach)
     rng = np.random.default_rng(0)
-    pts = src + rng.uniform([-12, 0], [1, 6], (2000, 2)) * WAVELENGTH
+    pts = src + rng.uniform([-behind, 0], [1, aside], (2000, 2)) * WAVELENGTH
     a = w.evaluate(pts, t)
     b = w.evaluate(pts * [1, -1], t)
     scale = {name: np.abs(a[name]).max() for name in a}
@@ -221,7 +243,10 @@ def test_gradient_is_the_slope_of_the_height():
     pts = src + np.random.default_rng(1).uniform([-3, -2], [0.5, 2], (300, 2)) * WAVELENGTH
     d = 0.02
     fd = np.stack(
-        [(_height(w, t, pts + e, True) - _height(w, t, pts - e, True)) / (2 * d) for e in ([d, 0], [0, d])],
+        [
+            (_height(w, t, pts + e, True) - _height(w, t, pts - e, True)) / (2 * d)
+            for e in ([d, 0], [0, d])
+        ],
         axis=1,
     )
     grad = w.evaluate(pts, t, ("gradient",), exact=True)["gradient"]
@@ -301,3 +326,75 @@ def test_bad_evaluations_are_refused(args, name):
         w.evaluate(*args)
     with pytest.raises(ValueError, match="^fields "):
         w.evaluate([[0.0, 0.0]], 0.5, ("height",))
+
+
+def _straight(speed, heading_deg, radius, history, draft=DRAFT, wobble=0.0):
+    """A source crossing at `speed` along a heading for long enough (its path sampled per
+    frame, a sideways sinusoid of amplitude `wobble` m added); returns (wake, t)."""
+    times = np.arange(0.0, history + 20.0, 1 / 24)
+    a = math.radians(heading_deg)
+    along, across = speed * times, wobble * np.sin(2 * math.pi * times / 7.0)
+    path = np.stack(
+        [3.0 + along * math.cos(a) - across * math.sin(a), -7.0 + along * math.sin(a)
+         + across * math.cos(a)], axis=1
+    )  # fmt: skip
+    w = wake.KelvinWake(times, path, radius=radius, draft=draft, history=history)
+    return w, history + 10.0
+
+
+def _in_bounds(w, t, count, seed):
+    x0, y0, x1, y1 = w.bounds(t)
+    return np.random.default_rng(seed).uniform([x0, y0], [x1, y1], (count, 2))
+
+
+@pytest.mark.parametrize(
+    ("speed", "heading", "radius", "history"),
+    [(6.0, 30.0, 1.3, 10.0), (U, -120.0, RADIUS, 26.0)],  # the boat demo's; the tests' scale
+)
+def test_steady_table_equals_the_exact_sum_within_its_bound(speed, heading, radius, history):
+    w, t = _straight(speed, heading, radius, history)
+    assert w.steady(t) is not None
+    pts = _in_bounds(w, t, 40_000, 3)
+    table, exact = w.evaluate(pts, t), w.evaluate(pts, t, exact=True)
+    fields = {
+        "height": (table["displacement"][:, 2], exact["displacement"][:, 2]),
+        "x displacement": (table["displacement"][:, 0], exact["displacement"][:, 0]),
+        "y displacement": (table["displacement"][:, 1], exact["displacement"][:, 1]),
+        "x slope": (table["gradient"][:, 0], exact["gradient"][:, 0]),
+        "y slope": (table["gradient"][:, 1], exact["gradient"][:, 1]),
+    }
+    for name, (a, b) in fields.items():
+        peak = np.abs(b).max()
+        rms, worst = np.sqrt(np.mean((a - b) ** 2)) / peak, np.abs(a - b).max() / peak
+        print(f"{name}: table − exact RMS {rms:.1e}, max {worst:.1e} of the peak")
+        assert 0 < worst < TABLE_BOUND and rms < TABLE_BOUND / 10
+    np.testing.assert_array_equal(table["foam"], exact["foam"])  # foam is always summed
+
+
+def test_nearly_steady_paths_use_the_table_within_its_tolerance_only():
+    # Steady means every emission within λ_s/(2π·100) of the straight track.
+    tol = wake_steady.shortest_wave(1.3) / (2 * math.pi * 100)
+    for wobble, steady in ((0.3 * tol, True), (3.0 * tol, False)):
+        w, t = _straight(6.0, 30.0, 1.3, 10.0, wobble=wobble)
+        assert (w.steady(t) is not None) == steady
+
+
+def _assert_exact(w, t, seed):
+    assert w.steady(t) is None
+    pts = _in_bounds(w, t, 5000, seed)
+    a, b = w.evaluate(pts, t), w.evaluate(pts, t, exact=True)
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_turns_speed_changes_and_start_ups_sum_the_emissions():
+    times = np.arange(0.0, 40.0, 1 / 24)
+    turn = 40.0 * np.stack([np.cos(times / 8.0), np.sin(times / 8.0)], axis=1)  # 5 m/s
+    _assert_exact(wake.KelvinWake(times, turn, radius=1.3, history=10.0), 30.0, 4)
+    faster = np.stack([2.0 * times + 0.05 * times**2, 0 * times], axis=1)
+    _assert_exact(wake.KelvinWake(times, faster, radius=1.3, history=10.0), 30.0, 5)
+    straight = np.stack([5.0 * times, 0 * times], axis=1)
+    w = wake.KelvinWake(times, straight, radius=1.3, history=10.0)
+    _assert_exact(w, 9.0, 6)  # under way for less than its history
+    _assert_exact(w, 39.5, 7)  # the path's end fades it out
+    assert w.steady(25.0) is not None

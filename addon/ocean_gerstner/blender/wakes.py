@@ -4,7 +4,10 @@ ocean, added to the surface the updater writes (its SURFACE_HOOKS).
 A source's wake is core.wake.KelvinWake built from its animation: its world position sampled at
 every frame of its wake range (`wake_frame_start`..`wake_frame_end`, the scene's range when the
 wake was switched on), started `wake_history` earlier so the first frame already shows the wake
-of where it came from, read from its F-curves (animation.Track), so any frame renders alone. It
+of where it came from, and extended at both ends by the core's fade time so that no frame of the
+range sees the path's ends fade in or out (and a steady crossing's frames are all steady, each a
+gather from one boat-frame table), read from its F-curves (animation.Track), so any frame
+renders alone. It
 is built once per change of the path or settings and kept. Each frame evaluates it only at the
 vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
 """
@@ -31,7 +34,7 @@ def _set_error(obj, message):
         obj.ocean_float.last_error = message
 
 
-def _path(obj, ocean, scene):
+def _path(obj, ocean, scene, depth):
     """(ocean times (T,), world xy (T, 2)) of obj's footprint centre, one sample per frame."""
     s, fs = ocean.ocean_gerstner, obj.ocean_float
     fps = animation.fps(scene)
@@ -39,8 +42,11 @@ def _path(obj, ocean, scene):
         raise ValueError("wakes need the ocean's Time Speed > 0 (its waves run forward)")
     if fs.wake_frame_end <= fs.wake_frame_start:
         raise ValueError("the wake's frame range is empty (Wake Start must be before End)")
-    start = fs.wake_frame_start - math.ceil(fs.wake_history * fps)
-    frames = np.arange(start, fs.wake_frame_end + 1, dtype=np.float64)
+    # Frames per ocean second (history and fade are the wake's, in ocean time).
+    per_second = fps / s.time_speed
+    fade = core_wake.fade_time(fs.wake_radius, depth) * per_second
+    start = fs.wake_frame_start - math.ceil(fs.wake_history * per_second + fade)
+    frames = np.arange(start, fs.wake_frame_end + math.ceil(fade) + 1, dtype=np.float64)
     track = animation.Track(obj)
     xy = np.empty((len(frames), 2))
     centre = np.array(fs.hull_centre)
@@ -63,7 +69,7 @@ def wake_of(obj, ocean, scene):
     cached = _cache.get(obj.session_uid)
     if cached is not None and cached[0] == key:
         return cached[1], cached[2]
-    times, xy = _path(obj, ocean, scene)
+    times, xy = _path(obj, ocean, scene, depth)
     built = core_wake.KelvinWake(
         times,
         xy,

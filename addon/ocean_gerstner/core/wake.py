@@ -47,10 +47,9 @@ smooth trail of peak 1 at the bow: foam = min(1, Σ ℓ_j/(√π w_j)·e^{−a_j
 """
 
 import math
+from collections import OrderedDict
 
 import numpy as np
-
-from collections import OrderedDict
 
 from . import bessel, checks, dispersion, phase, wake_steady
 
@@ -141,7 +140,7 @@ class KelvinWake:
         k_hi = _KB_MAX / b
         omega_hi = float(dispersion.angular_frequency(k_hi, self.depth))
         self.step = _ALIAS_MARGIN * 2.0 * math.pi / (omega_hi + k_hi * u_max)
-        self._ramp = 2.0 * math.pi / float(dispersion.angular_frequency(1.0 / b, self.depth))
+        self._ramp = fade_time(b, self.depth)
         # Fastest waves kept: 2× the transverse wavelength of the top speed (or 4π·b if slower).
         k_lo = min(dispersion.GRAVITY / (2.0 * u_max**2) if u_max > 0 else math.inf, 0.5 / b)
         reach_speed = _REACH * float(dispersion.group_velocity(k_lo, self.depth))
@@ -401,6 +400,13 @@ class KelvinWake:
             streaks = np.where(d2 < _FOAM_WIDTHS**2, np.exp(-d2), 0.0)
             foam[idx] += np.einsum("pe,e->p", streaks, density[sel])
         return np.minimum(foam, 1.0)
+
+
+def fade_time(radius, depth=math.inf):
+    """Seconds over which a path's ends fade its source in and out (one period of waves of its
+    own size): frames at least history + this after the path's start and this before its end
+    see no fade (and can be steady)."""
+    return 2.0 * math.pi / float(dispersion.angular_frequency(1.0 / radius, depth))
 
 
 def _age_nodes(step, history):
