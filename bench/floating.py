@@ -7,7 +7,6 @@ Blender: `frame_set` of a 256² FFT ocean side by side with the same scene plus 
 on it and leaving a wake over a 500-frame path, interleaved medians (`wake_cost`, also in
 `bench/run.py`'s results)."""
 
-import math
 import time
 
 import numpy as np
@@ -128,9 +127,8 @@ def _boat_scene(history, radius):
     fps = 24
     scene.render.fps = fps
     scene.frame_start = 1
-    # The path: history, the range and the fade time at both ends (blender/wakes.py).
-    fade = math.ceil(wake.fade_time(radius) * fps)
-    scene.frame_end = 500 - math.ceil(history * fps + fade) - fade
+    # The path: history + the range, and the wake's fade time at both ends (blender/wakes.py).
+    scene.frame_end = 500 - round(history * fps)
     bpy.ops.mesh.primitive_cube_add(size=1.0)
     boat = bpy.context.object
     boat.scale = (8.0, 2 * radius, 1.0)

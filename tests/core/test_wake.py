@@ -362,13 +362,13 @@ def test_steady_table_equals_the_exact_sum_within_its_bound(speed, heading, radi
         "y displacement": (table["displacement"][:, 1], exact["displacement"][:, 1]),
         "x slope": (table["gradient"][:, 0], exact["gradient"][:, 0]),
         "y slope": (table["gradient"][:, 1], exact["gradient"][:, 1]),
+        "foam": (table["foam"], exact["foam"]),
     }
     for name, (a, b) in fields.items():
         peak = np.abs(b).max()
         rms, worst = np.sqrt(np.mean((a - b) ** 2)) / peak, np.abs(a - b).max() / peak
         print(f"{name}: table − exact RMS {rms:.1e}, max {worst:.1e} of the peak")
         assert 0 < worst < TABLE_BOUND and rms < TABLE_BOUND / 10
-    np.testing.assert_array_equal(table["foam"], exact["foam"])  # foam is always summed
 
 
 def test_nearly_steady_paths_use_the_table_within_its_tolerance_only():

@@ -36,9 +36,9 @@ in blocks of consecutive emissions.
 
 Steady frames. When every emission of a frame lies on a straight track at one speed (within
 _STEADY_TOL of the shortest wave that matters, `wake_steady.shortest_wave`) and none is faded by
-the path's ends, the wake is a fixed pattern in the source's frame: it is tabulated once per
-speed by the same sum (`wake_steady.BoatFrameTable`) and a frame gathers it bilinearly at the
-points, at a cost of the points alone. Any other frame (turns, speed changes, the start-up
+the path's ends, the wake and its foam are a fixed pattern in the source's frame: tabulated once
+per speed by the same sums (`wake_steady.BoatFrameTable`), a frame gathers them bilinearly at
+the points, at a cost of the points alone. Any other frame (turns, speed changes, the start-up
 within the history) sums the emissions; `evaluate(..., exact=True)` always does.
 
 Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
@@ -196,6 +196,8 @@ class KelvinWake:
         self._packed = packed.reshape(2 * fields, -1)
         self._packed_height = np.ascontiguousarray(self._packed[[0, fields]])
         self._reach += self._dr  # interpolated between nodes, a ring is zero one node further
+        # Per age: how far from its emission the wake is non-zero (rings or foam streak).
+        self._extent = np.maximum(self._reach, _FOAM_WIDTHS * (b + self.foam_spread * self.ages))
         # A block's temporaries, kept: fresh ones each frame cost as much again in page faults
         # as the arithmetic (so evaluate one KelvinWake from one thread at a time).
         self._work = [np.empty(_PAIRS, np.float32) for _ in range(4)]
@@ -231,10 +233,7 @@ class KelvinWake:
         live, _, pos, _ = self._emissions(checks.time(t))
         if not live.size:
             return None
-        ages = self.ages[live]
-        reach = np.maximum(
-            self._reach[live], _FOAM_WIDTHS * (self.radius + self.foam_spread * ages)
-        )
+        reach = self._extent[live]
         lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
@@ -260,15 +259,15 @@ class KelvinWake:
 
     def _table_box(self, speed):
         """(x_lo, x_hi, y_max) of the steady wake's support in the boat frame: the emissions'
-        reaches around their places on the track, (−speed·age, 0)."""
+        extents around their places on the track, (−speed·age, 0)."""
         x = -speed * self.ages
-        return float((x - self._reach).min()), float((x + self._reach).max()), self._reach.max()
+        return float((x - self._extent).min()), float((x + self._extent).max()), self._extent.max()
 
     def evaluate(self, points_xy, t, fields=FIELDS, exact=False):
         """The wake at world points (M, 2) and time t (s): "displacement" (M, 3) m (horizontal
         × choppiness), "gradient" (M, 2) of the height, "normal" (M, 3) unit normal of the
-        wake's height field alone, "foam" (M,) in [0, 1]. Steady frames gather the waves from
-        a boat-frame table (see `steady`) unless `exact`; the foam is always summed."""
+        wake's height field alone, "foam" (M,) in [0, 1]. Steady frames gather them from a
+        boat-frame table (see `steady`) unless `exact`."""
         fields = checks.fields(fields, FIELDS)
         pts, t = checks.points(points_xy), checks.time(t)
         m = len(pts)
@@ -278,13 +277,17 @@ class KelvinWake:
         packed = self._packed if slopes or horizontal else self._packed_height
         # Rows: height, then x and y of each radial field (slope, horizontal displacement).
         rows = 2 * (len(packed) // 2) - 1
-        acc = np.zeros((rows, m))
-        if slopes or "displacement" in fields:
-            steady = None if exact else self._steady(live, weights, pos)
-            if steady is None:
-                acc = self._wave_sum(pts, live, weights, pos, packed)
-            else:
-                acc = self._from_table(pts, pos[0], *steady)[:rows]
+        waves = slopes or "displacement" in fields
+        foam = "foam" in fields and self.foam_decay > 0
+        steady = None if exact or not (waves or foam) else self._steady(live, weights, pos)
+        if steady is not None:
+            table = self._from_table(pts, pos[0], *steady)  # the foam's sum is its last row
+            acc, foam_sum = table[:rows], table[-1]
+        else:
+            acc = self._wave_sum(pts, live, weights, pos, packed) if waves else None
+            foam_sum = self._foam(pts, live, weights, pos, speed) if foam else None
+        if acc is None:
+            acc = np.zeros((rows, m))
         height, grad = acc[0], acc[1:3].T
         horiz = acc[3:5].T if horizontal else np.zeros((m, 2))
         out = {}
@@ -296,8 +299,7 @@ class KelvinWake:
             n = np.column_stack([-grad, np.ones(m)])
             out["normal"] = n / np.linalg.norm(n, axis=1)[:, None]
         if "foam" in fields:
-            no_foam = self.foam_decay == 0
-            out["foam"] = np.zeros(m) if no_foam else self._foam(pts, live, weights, pos, speed)
+            out["foam"] = np.minimum(foam_sum, 1.0) if foam else np.zeros(m)
         return out
 
     def _wave_sum(self, pts, live, weights, pos, packed):
@@ -317,21 +319,31 @@ class KelvinWake:
         d = pts - source
         local = np.column_stack([d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey])
         acc = table(local)
-        for r in range(1, table.rows, 2):  # (x', y') pairs → (x, y)
+        for r in range(1, len(self._packed) - 1, 2):  # (x', y') pairs of the waves → (x, y)
             along, across = acc[r].copy(), acc[r + 1]
             acc[r] = along * ex - across * ey
             acc[r + 1] = along * ey + across * ex
         return acc
 
     def _table(self, speed):
-        """The boat-frame table of the steady wake at `speed`, built by the exact sum along
-        the straight track (source at the origin, heading +x) on first use."""
+        """The boat-frame table of the steady wake at `speed` (all wave rows, then the foam's
+        unclipped sum if it has foam), built by the exact sums along the straight track
+        (source at the origin, heading +x) on first use."""
         table = self._tables.get(speed)
         if table is None:
-            pos = np.column_stack([-speed * self.ages, np.zeros(len(self.ages))])
-            live = np.arange(len(self.ages))
+            e = len(self.ages)
+            pos = np.column_stack([-speed * self.ages, np.zeros(e)])
+            live, speeds = np.arange(e), np.full(e, speed)
+
+            def fill(nodes):
+                acc = self._wave_sum(nodes, live, self._weights, pos, self._packed)
+                if self.foam_decay == 0:
+                    return acc
+                foam = self._foam(nodes, live, self._weights, pos, speeds)
+                return np.vstack([acc, foam])
+
             table = wake_steady.BoatFrameTable(
-                lambda nodes: self._wave_sum(nodes, live, self._weights, pos, self._packed),
+                fill,
                 *self._table_box(speed),
                 self._table_spacing,
             )
@@ -399,7 +411,7 @@ class KelvinWake:
             # Cut at the culling distance, so that the trail ends where `bounds` says.
             streaks = np.where(d2 < _FOAM_WIDTHS**2, np.exp(-d2), 0.0)
             foam[idx] += np.einsum("pe,e->p", streaks, density[sel])
-        return np.minimum(foam, 1.0)
+        return foam  # clipped to 1 by the caller (after a table's interpolation)
 
 
 def fade_time(radius, depth=math.inf):

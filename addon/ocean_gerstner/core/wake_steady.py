@@ -51,8 +51,8 @@ class BoatFrameTable:
         for i in range(0, self.nx, step):
             xs = x_lo + np.arange(i, min(i + step, self.nx)) * spacing
             nodes = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-            slabs.append(fill(nodes).T.astype(np.float32))
-        self._table = np.concatenate(slabs)
+            slabs.append(np.ascontiguousarray(fill(nodes).T, dtype=np.float32))
+        self._table = np.concatenate(slabs)  # C order: a corner's rows side by side
         self.rows = self._table.shape[1]
         self.nbytes = self._table.nbytes
 
