@@ -41,6 +41,9 @@ class BoatFrameTable:
     sum), kept as float32. Outside the box every field is zero (the wake's exact support)."""
 
     def __init__(self, fill, x_lo, x_hi, y_max, spacing):
+        # One node more on every open side: zeros (outside the support), onto which points
+        # beyond the table clip, so a gather needs no mask.
+        x_lo, x_hi, y_max = x_lo - spacing, x_hi + spacing, y_max + spacing
         self.h, self.x_lo = spacing, x_lo
         self.nx, self.ny = node_counts(x_lo, x_hi, y_max, spacing)
         ys = np.arange(self.ny) * spacing
@@ -55,28 +58,24 @@ class BoatFrameTable:
         self._table = np.concatenate(slabs)  # C order: a corner's rows side by side
         self.rows = self._table.shape[1]
         self.nbytes = self._table.nbytes
+        self._offsets = np.array([0, self.ny, 1, self.ny + 1])
 
     def __call__(self, local):
         """(R, M) float64 fields at boat-frame points `local` (M, 2)."""
-        out = np.zeros((self.rows, len(local)))
-        u = (local[:, 0] - self.x_lo) / self.h
-        v = np.abs(local[:, 1]) / self.h
-        idx = np.flatnonzero((u >= 0) & (u <= self.nx - 1) & (v <= self.ny - 1))
-        if not idx.size:
-            return out
-        u, v = u[idx], v[idx]
+        u = np.clip((local[:, 0] - self.x_lo) / self.h, 0, self.nx - 1)
+        v = np.minimum(np.abs(local[:, 1]) / self.h, self.ny - 1)
         i = np.minimum(np.floor(u), self.nx - 2)
         j = np.minimum(np.floor(v), self.ny - 2)
-        fx, fy = u - i, v - j
-        base = i.astype(np.int64) * self.ny + j.astype(np.int64)
-        corners = base[:, None] + np.array([0, self.ny, 1, self.ny + 1])
-        weights = np.stack([(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], 1)
-        values = np.take(self._table, corners, axis=0)  # (K, 4, R)
+        fx, fy = (u - i).astype(np.float32), (v - j).astype(np.float32)
+        gx, gy = 1 - fx, 1 - fy
+        corners = (i.astype(np.intp) * self.ny + j.astype(np.intp))[:, None] + self._offsets
+        weights = np.stack([gx * gy, fx * gy, gx * fy, fx * fy], 1)
+        values = np.take(self._table, corners, axis=0)  # (M, 4, R)
         # einsum, not matmul (no BLAS threads woken for a small product), in the table's
         # float32: mixed with float64 weights it runs ~4× slower.
-        out[:, idx] = np.einsum("kc,kcr->rk", weights.astype(np.float32), values)
-        starboard = local[:, 1] < 0
+        out = np.einsum("kc,kcr->rk", weights, values)
+        sign = np.where(local[:, 1] < 0, np.float32(-1), np.float32(1))
         for row in ODD_ROWS:
             if row < self.rows:
-                out[row, starboard] = -out[row, starboard]
-        return out
+                out[row] *= sign
+        return out.astype(np.float64)
