@@ -130,3 +130,18 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     inside = (rest[:, 0] >= box[0]) & (rest[:, 0] <= box[2])
     inside &= (rest[:, 1] >= box[1]) & (rest[:, 1] <= box[3])
     assert count == inside.sum() < 0.5 * len(rest)
+
+
+def test_a_steady_crossing_is_steady_on_every_frame_of_its_range(scene):
+    # Its path starts the history and the core's fade time before the range and ends the fade
+    # time after it: no frame of the range sees the path's ends, each is a boat-frame gather.
+    from ocean_gerstner import translate
+    from ocean_gerstner.blender import animation, wakes
+
+    ocean, boat = _scene_with_boat(scene)
+    _, built = wakes.wake_of(boat, ocean, scene)
+    fps = animation.fps(scene)
+    for frame in (scene.frame_start, 24, scene.frame_end):
+        speed, heading = built.steady(translate.ocean_time(frame, fps, ocean.ocean_gerstner))
+        assert speed == pytest.approx(SPEED, rel=1e-3)
+        np.testing.assert_allclose(heading, [1.0, 0.0], atol=1e-6)
