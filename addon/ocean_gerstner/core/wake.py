@@ -103,7 +103,8 @@ class KelvinWake:
     `foam_decay` (s, 0 = no foam) and `foam_spread` (m/s) shape the trail; `choppiness` scales
     the horizontal displacement (1 = linear theory's particle motion, 0 = vertical only).
     Building it tabulates the rings (once per path and settings: keep it between frames);
-    `table_bytes` is the memory it holds and a frame's working set."""
+    `table_bytes` is the memory it holds and a frame's working set, plus the boat-frame tables
+    of steady frames (at most _STEADY_TABLES, each ≤ 48 MiB) once built."""
 
     def __init__(
         self,

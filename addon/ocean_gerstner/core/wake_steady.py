@@ -12,7 +12,11 @@ Spacing. Bilinear interpolation of a wave of length λ on a grid of step h errs 
 matters: at k·b = 4 it is e^{−4} ≈ 1.8 % of its peak, so waves shorter than λ_s = π·b/2 carry
 under 2 % of the pattern; at h = λ_s/`NODES_PER_WAVE` the interpolation errs by
 (π/16)²/2 ≈ 1.9 % of a λ_s wave's (already small) amplitude and less for every longer one
-(tests/core/test_wake.py measures 0.1–0.5 % of the peak).
+(tests/core/test_wake.py measures at most 0.2–0.6 % of each field's peak, RMS ≤ 0.03 %).
+
+Cost. Filling a table is one exact sum per node (0.25 M nodes and 0.6 s for an 8 s history at
+radius 1.2 m, 0.8 M and 2 s for 15 s, single-threaded); tables over MAX_NODES are not built (the
+caller sums the emissions instead). A frame's gather is 4 corners × the rows per point.
 """
 
 import math
@@ -20,7 +24,7 @@ import math
 import numpy as np
 
 NODES_PER_WAVE = 16  # grid nodes per shortest wave λ_s
-MAX_NODES = 2**21  # a table's nodes: 40 MiB, some seconds of exact sums to fill
+MAX_NODES = 2**21  # a table's nodes: ≤ 48 MiB (6 float32 rows), ~10 s of exact sums to fill
 _FILL_NODES = 2**16  # nodes per call of `fill`: bounds its temporaries
 ODD_ROWS = (2, 4)  # rows odd in y': the y' slope, the y' displacement
 
