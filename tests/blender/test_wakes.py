@@ -145,3 +145,36 @@ def test_a_steady_crossing_is_steady_on_every_frame_of_its_range(scene):
         speed, heading = built.steady(translate.ocean_time(frame, fps, ocean.ocean_gerstner))
         assert speed == pytest.approx(SPEED, rel=1e-3)
         np.testing.assert_allclose(heading, [1.0, 0.0], atol=1e-6)
+
+
+def test_a_turned_and_moved_ocean_gets_the_same_wake_in_its_own_axes():
+    # wakes.add on an unrotated ocean at world points, and on one turned by 0.7 rad and moved
+    # at the same points in its own axes: the displacements and normals are the same vectors.
+    from ocean_gerstner.blender import wakes
+    from ocean_gerstner.core import wake
+
+    times = np.arange(0.0, 40.0, 1 / 24)
+    w = wake.KelvinWake(times, np.stack([SPEED * times, 0 * times], 1), radius=1.2, history=8.0)
+    t = 25.0
+    x, y = np.meshgrid(np.linspace(SPEED * t - 40, SPEED * t + 5, 90), np.linspace(-20, 20, 80))
+    world = np.stack([x.ravel(), y.ravel()], axis=1)
+    c, s = math.cos(0.7), math.sin(0.7)
+    rot, shift = np.array([[c, -s], [s, c]]), np.array([3.0, -2.0])
+    matrix = np.eye(4)
+    matrix[:2, :2], matrix[:2, 3] = rot, shift
+    out = {}
+    for name, m, rest_xy in (
+        ("world", np.eye(4), world),
+        ("turned", matrix, (world - shift) @ rot),
+    ):
+        rest = np.column_stack([rest_xy, np.zeros(len(rest_xy))])
+        pos = np.zeros((len(rest), 3), np.float32)
+        normals = np.tile(np.array([0, 0, 1], np.float32), (len(rest), 1))
+        foam = wakes.add([w], m, t, rest, pos, normals, np.zeros(len(rest), np.float32))
+        out[name] = pos, normals, foam
+    (pos_w, n_w, foam_w), (pos_t, n_t, foam_t) = out["world"], out["turned"]
+    assert np.abs(pos_w[:, 2]).max() > 0.01
+    np.testing.assert_allclose(pos_t[:, :2] @ rot.T, pos_w[:, :2], atol=1e-5)
+    np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=1e-5)
+    np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=1e-5)
+    np.testing.assert_allclose(foam_t, foam_w, atol=1e-5)

@@ -116,8 +116,11 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
     rest points inside each wake's bounds are evaluated."""
     lin = matrix[:3, :3]
-    a, b, lin_inv = lin[:2, :2], matrix[:2, 3], np.linalg.inv(lin)
-    a_inv = np.linalg.inv(a)
+    a, b = lin[:2, :2], matrix[:2, 3]
+    # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
+    # need no product per vertex (they were a third of a steady wake's frame).
+    plain = np.array_equal(lin, np.eye(3))
+    lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     xy = rest[:, :2]
     foam_out = None
     for built in wakes:
@@ -125,7 +128,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if box is None:
             continue
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
-        local = _times(a_inv, corners - b)
+        local = corners - b if plain else _times(a_inv, corners - b)
         lo, hi = local.min(axis=0), local.max(axis=0)
         inside = np.flatnonzero(
             (xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1])
@@ -133,11 +136,14 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if not inside.size:
             continue
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate(_times(a, xy[inside]) + b, t, fields)
-        positions[inside] += _times(lin_inv, f["displacement"]).astype(np.float32)
+        f = built.evaluate((xy[inside] if plain else _times(a, xy[inside])) + b, t, fields)
+        shift, grad = f["displacement"], f["gradient"]
+        if not plain:
+            shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
+        positions[inside] += shift.astype(np.float32)
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        slope = (_times(a.T, f["gradient"]) / lin[2, 2]).astype(np.float32)
+        slope = grad.astype(np.float32)
         n = normals[inside]
         n[:, :2] -= n[:, 2:] * slope
         n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
