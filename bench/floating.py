@@ -160,28 +160,47 @@ def wake_cost(quick=False, log=print):
     """`frame_set` medians (ms) of the 256² FFT ocean alone, with the boat floating on it, and
     with its wake too, per SETTINGS: one frame of each state in turn per round (a new frame
     each time, the wake built once beforehand), so that the load of other processes falls on
-    all three alike. Needs the bpy wheel (None without it)."""
+    all three alike; and the median of the wake's own step (`blender.wakes.add`, timed inside
+    those frames: on a loaded machine the difference of frame medians is noisier than it).
+    Needs the bpy wheel (None without it)."""
     try:
         import bpy  # noqa: F401  (the bench's Blender part needs the wheel)
     except ImportError:
         return None
+    from ocean_gerstner.blender import wakes as blender_wakes
+
     rounds = 4 if quick else 40
     rows = []
-    for history, radius in SETTINGS:
-        scene, _, boat = _boat_scene(history, radius)
-        frames = iter(range(5, 10_000))
-        samples = {name: [] for name, _, _ in STATES}
-        for i in range(rounds + 1):
-            for name, floats, wakes_on in STATES:
-                boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
-                start = time.perf_counter()
-                scene.frame_set(next(frames))
-                if i:  # the first round builds the wake and the floating engine
-                    samples[name].append(time.perf_counter() - start)
-        ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
-        row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
-        rows.append(row)
-        log(" ".join(wake_table([row])[-1:]))
+    add, add_ms = blender_wakes.add, []
+
+    def timed_add(*args):
+        start = time.perf_counter()
+        out = add(*args)
+        add_ms.append(1e3 * (time.perf_counter() - start))
+        return out
+
+    blender_wakes.add = timed_add  # the surface hook looks it up at each call
+    try:
+        for history, radius in SETTINGS:
+            scene, _, boat = _boat_scene(history, radius)
+            frames = iter(range(5, 10_000))
+            samples = {name: [] for name, _, _ in STATES}
+            for i in range(rounds + 1):
+                if i == 1:
+                    add_ms.clear()  # the first round builds the wake and the floating engine
+                for name, floats, wakes_on in STATES:
+                    boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
+                    start = time.perf_counter()
+                    scene.frame_set(next(frames))
+                    if i:
+                        samples[name].append(time.perf_counter() - start)
+            ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
+            ms["wake step"] = float(np.median(add_ms))
+            row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
+            rows.append(row)
+            log(" ".join(wake_table([row])[-1:]))
+    finally:
+        blender_wakes.add = add
     return rows
 
 
@@ -189,8 +208,8 @@ def wake_table(rows):
     """Markdown table of wake_cost's rows."""
     lines = [
         "| wake history, radius | ocean alone | + floating boat | + its wake | wake / frame "
-        "| boat (float + wake) / frame |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| boat (float + wake) / frame | wake step | wake step / frame |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         alone, floats, wake_ms = (r["ms"][name] for name, _, _ in STATES)
@@ -199,6 +218,8 @@ def wake_table(rows):
             f"{wake_ms:.1f} ms | {(wake_ms - floats) / alone:+.0%} "
             f"| {(wake_ms - alone) / alone:+.0%} |"
         )
+        step = r["ms"].get("wake step")  # absent from rows measured before it was timed
+        lines[-1] += f" {step:.1f} ms | {step / alone:.0%} |" if step is not None else " | |"
     return lines
 
 
