@@ -4,7 +4,10 @@ ocean, added to the surface the updater writes (its SURFACE_HOOKS).
 A source's wake is core.wake.KelvinWake built from its animation: its world position sampled at
 every frame of its wake range (`wake_frame_start`..`wake_frame_end`, the scene's range when the
 wake was switched on), started `wake_history` earlier so the first frame already shows the wake
-of where it came from, read from its F-curves (animation.Track), so any frame renders alone. It
+of where it came from, and extended at both ends by the core's fade time so that no frame of the
+range sees the path's ends fade in or out (and a steady crossing's frames are all steady, each a
+gather from one boat-frame table), read from its F-curves (animation.Track), so any frame
+renders alone. It
 is built once per change of the path or settings and kept. Each frame evaluates it only at the
 vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
 """
@@ -31,7 +34,7 @@ def _set_error(obj, message):
         obj.ocean_float.last_error = message
 
 
-def _path(obj, ocean, scene):
+def _path(obj, ocean, scene, depth):
     """(ocean times (T,), world xy (T, 2)) of obj's footprint centre, one sample per frame."""
     s, fs = ocean.ocean_gerstner, obj.ocean_float
     fps = animation.fps(scene)
@@ -39,8 +42,11 @@ def _path(obj, ocean, scene):
         raise ValueError("wakes need the ocean's Time Speed > 0 (its waves run forward)")
     if fs.wake_frame_end <= fs.wake_frame_start:
         raise ValueError("the wake's frame range is empty (Wake Start must be before End)")
-    start = fs.wake_frame_start - math.ceil(fs.wake_history * fps)
-    frames = np.arange(start, fs.wake_frame_end + 1, dtype=np.float64)
+    # Frames per ocean second (history and fade are the wake's, in ocean time).
+    per_second = fps / s.time_speed
+    fade = core_wake.fade_time(fs.wake_radius, depth) * per_second
+    start = fs.wake_frame_start - math.ceil(fs.wake_history * per_second + fade)
+    frames = np.arange(start, fs.wake_frame_end + math.ceil(fade) + 1, dtype=np.float64)
     track = animation.Track(obj)
     xy = np.empty((len(frames), 2))
     centre = np.array(fs.hull_centre)
@@ -63,7 +69,7 @@ def wake_of(obj, ocean, scene):
     cached = _cache.get(obj.session_uid)
     if cached is not None and cached[0] == key:
         return cached[1], cached[2]
-    times, xy = _path(obj, ocean, scene)
+    times, xy = _path(obj, ocean, scene, depth)
     built = core_wake.KelvinWake(
         times,
         xy,
@@ -110,8 +116,11 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
     rest points inside each wake's bounds are evaluated."""
     lin = matrix[:3, :3]
-    a, b, lin_inv = lin[:2, :2], matrix[:2, 3], np.linalg.inv(lin)
-    a_inv = np.linalg.inv(a)
+    a, b = lin[:2, :2], matrix[:2, 3]
+    # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
+    # need no product per vertex (they were a third of a steady wake's frame).
+    plain = np.array_equal(lin, np.eye(3))
+    lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     xy = rest[:, :2]
     foam_out = None
     for built in wakes:
@@ -119,7 +128,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if box is None:
             continue
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
-        local = _times(a_inv, corners - b)
+        local = corners - b if plain else _times(a_inv, corners - b)
         lo, hi = local.min(axis=0), local.max(axis=0)
         inside = np.flatnonzero(
             (xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1])
@@ -127,11 +136,14 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         if not inside.size:
             continue
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate(_times(a, xy[inside]) + b, t, fields)
-        positions[inside] += _times(lin_inv, f["displacement"]).astype(np.float32)
+        f = built.evaluate((xy[inside] if plain else _times(a, xy[inside])) + b, t, fields)
+        shift, grad = f["displacement"], f["gradient"]
+        if not plain:
+            shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
+        positions[inside] += shift.astype(np.float32)
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        slope = (_times(a.T, f["gradient"]) / lin[2, 2]).astype(np.float32)
+        slope = grad.astype(np.float32)
         n = normals[inside]
         n[:, :2] -= n[:, 2:] * slope
         n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
