@@ -10,37 +10,53 @@ pytestmark = [pytest.mark.blender, pytest.mark.render]
 SHOTS = (1, 50, 100)
 
 
-def _debug_scene(tmp_path):
-    """moderate_sea (FFT, 64² vertices, foam) over frames 1-100 seen from straight above by an
-    orthographic camera, shaded by an emission of (normal.xy/2 + 1/2, foam): flat, noise-free,
-    and sensitive to the geometry, the normals and the foam."""
+def _debug_material(surface):
+    """A noise-free emission material showing (normal·½ + ½).xy and foam as RGB; `surface(b)`
+    adds the nodes giving the (normal, foam) sockets to NodeBuilder b."""
     import bpy
 
     from ocean_gerstner.blender.nodes import NodeBuilder, inp, out
 
-    kwargs = dict(preset="moderate_sea", vertex_resolution=64, render_vertex_resolution=64)
-    assert bpy.ops.ocean_gerstner.add(**kwargs, add_camera=False, add_sky=False) == {"FINISHED"}
-    obj = bpy.data.objects["Ocean"]
-    scene = bpy.context.scene
-    scene.frame_start, scene.frame_end = 1, 100
     mat = bpy.data.materials.new("debug")
     mat.use_nodes = True
     mat.node_tree.nodes.clear()
     b = NodeBuilder(mat.node_tree)
-    normal = b.node("ShaderNodeAttribute", attribute_name="ocean_normal")
-    foam = b.node("ShaderNodeAttribute", attribute_name="ocean_foam")
+    normal, foam = surface(b)
     half = b.node("ShaderNodeVectorMath", operation="MULTIPLY_ADD")
-    b.link(out(normal, "Vector"), inp(half, "Vector"))
+    b.link(normal, inp(half, "Vector"))
     inp(half, "Vector_001").default_value = inp(half, "Vector_002").default_value = (0.5,) * 3
     xyz = b.node("ShaderNodeSeparateXYZ")
     b.link(out(half, "Vector"), inp(xyz, "Vector"))
     rgb = b.node("ShaderNodeCombineXYZ")
     b.link(out(xyz, "X"), inp(rgb, "X"))
     b.link(out(xyz, "Y"), inp(rgb, "Y"))
-    b.link(out(foam, "Fac"), inp(rgb, "Z"))
+    b.link(foam, inp(rgb, "Z"))
     emit = b.node("ShaderNodeEmission")
     b.link(out(rgb, "Vector"), inp(emit, "Color"))
     b.link(out(emit, "Emission"), inp(b.node("ShaderNodeOutputMaterial"), "Surface"))
+    return mat
+
+
+def _debug_scene(tmp_path):
+    """moderate_sea (FFT, 64² vertices, foam) over frames 1-100 seen from straight above by an
+    orthographic camera, shaded by an emission of (normal.xy/2 + 1/2, foam): flat, noise-free,
+    and sensitive to the geometry, the normals and the foam."""
+    import bpy
+
+    from ocean_gerstner.blender.nodes import out
+
+    kwargs = dict(preset="moderate_sea", vertex_resolution=64, render_vertex_resolution=64)
+    assert bpy.ops.ocean_gerstner.add(**kwargs, add_camera=False, add_sky=False) == {"FINISHED"}
+    obj = bpy.data.objects["Ocean"]
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 100
+
+    def surface(b):
+        normal = b.node("ShaderNodeAttribute", attribute_name="ocean_normal")
+        foam = b.node("ShaderNodeAttribute", attribute_name="ocean_foam")
+        return out(normal, "Vector"), out(foam, "Fac")
+
+    mat = _debug_material(surface)
     obj.data.materials.clear()
     obj.data.materials.append(mat)
     cam = bpy.data.objects.new("Top", bpy.data.cameras.new("Top"))
@@ -191,30 +207,18 @@ def _debug_cascades(tmp_path):
 
 def _probe_cascades(obj):
     """Replace obj's material by an emission of its Cascade Surface group's outputs."""
-    import bpy
 
     from ocean_gerstner.blender import cascade_textures
-    from ocean_gerstner.blender.nodes import NodeBuilder, group_output, inp, out
+    from ocean_gerstner.blender.nodes import group_output
 
     surface = obj.active_material.node_tree.nodes[cascade_textures.NODE].node_tree
-    mat = bpy.data.materials.new("debug")
-    mat.use_nodes = True
-    mat.node_tree.nodes.clear()
-    b = NodeBuilder(mat.node_tree)
-    group = b.node("ShaderNodeGroup", node_tree=surface)
-    group.name = cascade_textures.NODE  # the add-on keeps this shading: it is attached
-    half = b.node("ShaderNodeVectorMath", operation="MULTIPLY_ADD")
-    b.link(group_output(group, "Normal"), inp(half, "Vector"))
-    inp(half, "Vector_001").default_value = inp(half, "Vector_002").default_value = (0.5,) * 3
-    xyz = b.node("ShaderNodeSeparateXYZ")
-    b.link(out(half, "Vector"), inp(xyz, "Vector"))
-    rgb = b.node("ShaderNodeCombineXYZ")
-    b.link(out(xyz, "X"), inp(rgb, "X"))
-    b.link(out(xyz, "Y"), inp(rgb, "Y"))
-    b.link(group_output(group, "Foam"), inp(rgb, "Z"))
-    emit = b.node("ShaderNodeEmission")
-    b.link(out(rgb, "Vector"), inp(emit, "Color"))
-    b.link(out(emit, "Emission"), inp(b.node("ShaderNodeOutputMaterial"), "Surface"))
+
+    def cascade_surface(b):
+        group = b.node("ShaderNodeGroup", node_tree=surface)
+        group.name = cascade_textures.NODE  # the add-on keeps this shading: it is attached
+        return group_output(group, "Normal"), group_output(group, "Foam")
+
+    mat = _debug_material(cascade_surface)
     obj.data.materials[0] = mat
 
 
