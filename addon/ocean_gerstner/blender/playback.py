@@ -19,7 +19,7 @@ import bpy
 import numpy as np
 
 from .. import translate
-from . import bake, cascade_playback, floor, runtime, sequences, updater
+from . import bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
@@ -62,6 +62,12 @@ def check(obj, scene, read_images=True):
 
 
 def _check_readable(path, field, want):
+    try:
+        why = exr_layout.problem(path)
+    except OSError as exc:
+        why = str(exc)
+    if why is not None:  # before Blender reads it: 4.2's reader hangs on some cut files
+        raise bake.BakeError(f"baked file {str(path)!r} is corrupt: {why}")
     image = bpy.data.images.load(str(path), check_existing=False)
     try:
         size = tuple(image.size)
