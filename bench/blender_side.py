@@ -46,7 +46,8 @@ def _register():
     bpy.ops.wm.read_factory_settings(use_empty=True)
     import ocean_gerstner
 
-    ocean_gerstner.register()
+    if not hasattr(bpy.types.Object, "ocean_gerstner"):  # the benches share one process
+        ocean_gerstner.register()
 
 
 def _scene(vertices, fft, resolutions, foam):
