@@ -10,6 +10,18 @@ pytestmark = [pytest.mark.blender, pytest.mark.render]
 SHOTS = (1, 50, 100)
 
 
+def _render_stock(blend, frames, out_dir):
+    """Save the scene to `blend` and render `frames` of it in a fresh bpy that never imports
+    ocean_gerstner, to out_dir/stock_####.png."""
+    import bpy
+
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    code = RENDER.format(blend=str(blend), frames=frames, out=str(out_dir))
+    proc = run_python(code, env={"PYTHONPATH": ""}, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "ocean_gerstner modules: []" in proc.stdout
+
+
 def _debug_material(surface):
     """A noise-free emission material showing (normal·½ + ½).xy and foam as RGB; `surface(b)`
     adds the nodes giving the (normal, foam) sockets to NodeBuilder b."""
@@ -112,11 +124,7 @@ def test_stock_blender_renders_the_bake_like_the_live_addon(scene, tmp_path, pre
     bake.bake(obj, scene, precision=precision)
     assert bpy.ops.ocean_gerstner.playback(mode="BAKED") == {"FINISHED"}
     assert obj.modifiers[0].type == "NODES" and obj.ocean_gerstner.playback == "BAKED"
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    code = RENDER.format(blend=str(blend), frames=SHOTS, out=str(tmp_path))
-    proc = run_python(code, env={"PYTHONPATH": ""}, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "ocean_gerstner modules: []" in proc.stdout
+    _render_stock(blend, SHOTS, tmp_path)
     worst = []
     for frame in SHOTS:
         a = read_png(live[frame])
@@ -240,11 +248,7 @@ def test_stock_blender_renders_a_cascade_bake_like_the_live_addon(scene, tmp_pat
     bake.bake(obj, scene)
     assert bpy.ops.ocean_gerstner.playback(mode="BAKED") == {"FINISHED"}
     _probe_cascades(obj)  # switching rebuilt the add-on's water material and its surface group
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    code = RENDER.format(blend=str(blend), frames=shots, out=str(tmp_path))
-    proc = run_python(code, env={"PYTHONPATH": ""}, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "ocean_gerstner modules: []" in proc.stdout
+    _render_stock(blend, shots, tmp_path)
     worst = []
     for frame in shots:
         stock = read_png(tmp_path / f"stock_{frame:04d}.png")
