@@ -6,8 +6,10 @@ fields on the same 256² tile (`blender/bake.py`, half and full float), frames/s
 frame count and bytes per frame on disk. Both seas run at t = frame / 24 s (the modifier's
 `time` keyframed linearly; Blender's bake reads it per frame from the F-curve). Blender's bake
 runs as a job thread: it is timed from the operator call until its last file exists and has
-stopped growing. Ours: `bake.bake()` in this process, and the CLI with its default `--jobs`
-(one process per core; start-up and .blend loading included). CPU time over wall time shows
+stopped growing. Ours: `bake.bake()` from this process (by default over one worker process
+per core, their CPU time included; in this process alone; with Blender's own EXR writer, as
+without the OpenEXR package), and the CLI with its default `--jobs` (start-up and .blend
+loading included). CPU time over wall time shows
 how many cores each side kept busy. Then playback: `frame_set` of the baked ocean in a fresh
 bpy process that never imports the add-on (Geometry Nodes reading the sequences) against the
 live add-on's in this one.
@@ -145,12 +147,21 @@ def _our_scene(tmp):
     return blend, bpy.context.view_layer.objects.active, bpy.context.scene
 
 
-def _our_bake(obj, scene, folder, precision, frames):
+def _our_bake(obj, scene, folder, precision, frames, jobs=None, blender_writer=False):
+    """bake.bake() in this process, its workers' CPU time included; `blender_writer`: as
+    without the OpenEXR package (Blender's Image.save_render in this process)."""
+    from ocean_gerstner import exr_writer
     from ocean_gerstner.blender import bake
 
-    c0, t0 = _cpu(), time.perf_counter()
-    bake.bake(obj, scene, (1, frames), str(folder), precision)
-    return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
+    package = exr_writer.OpenEXR
+    if blender_writer:
+        exr_writer.OpenEXR = None
+    try:
+        c0, t0 = _cpu(), time.perf_counter()
+        bake.bake(obj, scene, (1, frames), str(folder), precision, jobs=jobs)
+        return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
+    finally:
+        exr_writer.OpenEXR = package
 
 
 def _our_cli(blend, folder, frames, precision, jobs=None):
@@ -177,18 +188,20 @@ def _live_playback_ms(scene, frames):
 
 
 ROWS = {  # what each of our rows runs, for the table
-    "half": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
-    "float": "`bake.bake()`, 1 process (evaluation on a 2nd thread)",
-    "half, CLI --jobs 1": "CLI `--jobs 1`, 1 process",
-    "half, CLI": "CLI, default `--jobs` = {jobs} processes",
-    "float, CLI": "CLI `--float32`, default `--jobs` = {jobs} processes",
+    "half": "`bake.bake()`, default: {jobs} worker processes",
+    "float": "`bake.bake()`, default: {jobs} worker processes",
+    "half, jobs 1": "`bake.bake(jobs=1)`: this process, OpenEXR package",
+    "half, Blender writer": "`bake.bake()` without the OpenEXR package: this process, "
+    "Blender's `Image.save_render`",
+    "half, CLI": "CLI, default `--jobs` = {jobs} workers",
+    "float, CLI": "CLI `--float32`, default `--jobs` = {jobs} workers",
 }
 
 
 def run(log=print, quick=False):
     import bpy
 
-    from ocean_gerstner import bake_cli
+    from ocean_gerstner import bake_pool
 
     frames = 12 if quick else 192
     load_start = os.getloadavg()
@@ -209,7 +222,12 @@ def run(log=print, quick=False):
                 ours[f"{precision}, CLI"].append(
                     _our_cli(blend, tmp / f"cli-{precision}{i}", frames, precision)
                 )
-            ours["half, CLI --jobs 1"].append(_our_cli(blend, tmp / f"cli1-{i}", frames, "half", 1))
+            ours["half, jobs 1"].append(
+                _our_bake(obj, scene, tmp / f"one{i}", "half", frames, jobs=1)
+            )
+            ours["half, Blender writer"].append(
+                _our_bake(obj, scene, tmp / f"blw{i}", "half", frames, blender_writer=True)
+            )
         live_ms = _live_playback_ms(scene, frames) * 1e3
         from ocean_gerstner.blender import bake, playback
 
@@ -237,7 +255,7 @@ def run(log=print, quick=False):
     result = {
         "frames": frames,
         "rounds": rounds,
-        "jobs": bake_cli.default_jobs(),
+        "jobs": bake_pool.default_jobs(),
         "blender": median(theirs),
         "ours": {key: median(rows) for key, rows in ours.items()},
         "live_ms": live_ms,
@@ -257,9 +275,9 @@ def table(r):
         f"{r['rounds']} alternating rounds; × = ratio of the medians to Blender's frames/s "
         "(per-round ratios in brackets). Blender's bake runs in its job thread (its FFTs on its "
         "task pool; it always writes half float RGBA); ours as the row says (`bake.bake()` is "
-        "timed in-process like Blender's operator; the CLI rows include each process's "
-        "start-up and .blend loading). Cores = CPU time / wall time; CPU ms / frame = cores "
-        "/ frames/s. Load average (1, 5, 15 min) at the start "
+        "timed from this process like Blender's operator, its workers' CPU included; the CLI "
+        "rows include the process's start-up and .blend loading). Cores = CPU time / wall "
+        "time; CPU ms / frame = cores / frames/s. Load average (1, 5, 15 min) at the start "
         + ", ".join(f"{x:.2f}" for x in r["load"][0])
         + ", at the end "
         + ", ".join(f"{x:.2f}" for x in r["load"][1])

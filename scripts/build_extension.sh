@@ -23,6 +23,18 @@ cp -r "$root/addon/ocean_gerstner" "$stage/ocean_gerstner"
 cp "$root/blender_manifest.toml" "$stage/ocean_gerstner/"
 cp -r "$root/shaders_osl" "$stage/ocean_gerstner/shaders_osl"  # osl.py looks here first
 find "$stage" -name __pycache__ -prune -exec rm -rf {} +
+# The manifest's wheels, unmodified from PyPI (kept in .cache/wheels between builds).
+cache="$root/.cache/wheels"
+mkdir -p "$cache" "$stage/ocean_gerstner/wheels"
+for wheel in $(sed -n 's|^ *"\./wheels/\(.*\.whl\)",*$|\1|p' "$root/blender_manifest.toml"); do
+  if [ ! -f "$cache/$wheel" ]; then
+    IFS=- read -r name version py abi platform <<< "${wheel%.whl}"
+    python -m pip download --quiet --disable-pip-version-check --no-deps --only-binary=:all: \
+      --python-version 3.11 --implementation cp --abi "$abi" --platform "$platform" \
+      --dest "$cache" "$name==$version" >&2
+  fi
+  cp "$cache/$wheel" "$stage/ocean_gerstner/wheels/"
+done
 version="$(sed -n 's/^version = "\(.*\)"/\1/p' "$root/blender_manifest.toml")"
 zip="$out/ocean_gerstner-$version.zip"
 python "$ext_cli" build --source-dir "$stage/ocean_gerstner" --output-filepath "$zip" \

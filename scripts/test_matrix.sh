@@ -25,10 +25,10 @@ fi
 mkdir -p "$cache"
 cache="$(cd "$cache" && pwd)"
 
-# The pins of one version's venv: bpy==V plus requirements.txt's numpy, pytest and hypothesis.
+# The pins of one version's venv: bpy==V plus requirements.txt's numpy, pytest, hypothesis and openexr.
 pins() {
   echo "bpy==$1"
-  grep -E '^(numpy|pytest|hypothesis)==' "$root/requirements.txt"
+  grep -E '^(numpy|pytest|hypothesis|openexr)==' "$root/requirements.txt"
 }
 
 # Create or reuse $cache/bpy-V; reinstall only when its pins change (stamped like venv.sh).

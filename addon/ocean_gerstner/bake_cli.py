@@ -1,20 +1,17 @@
 """`python -m ocean_gerstner bake`: bake oceans to OpenEXR sequences (blender/bake.py).
 
     python -m ocean_gerstner bake --blend scene.blend [--object Ocean] [--frames 1-100]
-        [--float32] [--jobs 4 | --chunk 2/4] [--force]
+        [--float32] [--jobs 4] [--chunk 2/4] [--force]
 
-Files go to //ocean_bake/<object>/ beside the .blend (or --out DIR). --jobs N splits the range
-into N chunks baked by N processes (this one and N − 1 started for it; default one per core);
---chunk I/N bakes one of them (farm tasks). A re-run skips complete frames. Only the standard
-library is imported at module level.
+Files go to //ocean_bake/<object>/ beside the .blend (or --out DIR). --jobs N writes the frames
+with N worker processes (default one per core, bake_pool.py); --chunk I/N bakes only the I-th
+of N contiguous blocks of the range (farm tasks). A re-run skips complete frames. Only the
+standard library is imported at module level.
 """
 
 import argparse
-import os
 import pathlib
 import re
-import subprocess
-import sys
 import time
 
 
@@ -40,11 +37,10 @@ def add_parser(sub, frames_type):
     b.add_argument("--frames", type=frames_type, help="frame range A-B (default the scene's)")
     b.add_argument("--float32", action="store_true", help="full float EXRs (default half float)")
     b.add_argument("--out", help="bake folder (default //ocean_bake/<object> beside the .blend)")
-    parallel = b.add_mutually_exclusive_group()
-    parallel.add_argument(
-        "--jobs", type=_jobs, help="processes to split frames over (default: one per core)"
+    b.add_argument(
+        "--jobs", type=_jobs, help="worker processes to split frames over (default: one per core)"
     )
-    parallel.add_argument("--chunk", type=_chunk, help="bake only chunk I of N of the range")
+    b.add_argument("--chunk", type=_chunk, help="bake only chunk I of N of the range")
     b.add_argument("--force", action="store_true", help="replace a bake made with other settings")
 
 
@@ -70,48 +66,12 @@ def _folder(args, obj, count):
     return args.out if count == 1 else str(pathlib.Path(args.out) / obj.name)
 
 
-def _self_command():
-    """How to start this command again in a fresh process: Blender's own binary under a real
-    Blender (blender -b -c), else this Python with -m."""
-    import bpy
-
-    binary = bpy.app.binary_path
-    if binary and pathlib.Path(binary).name.lower().startswith("blender"):
-        return [binary, "-b", "-c", "ocean_gerstner"]
-    return [sys.executable, "-m", "ocean_gerstner"]
-
-
-def default_jobs():
-    """One process per core this process may run on: Blender's EXR writer holds Python's GIL,
-    so processes, not threads, are what spread a bake over cores."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-
-
 def _progress(name):
     start = time.perf_counter()
 
     def report(done, total, frame):
         rate = done / max(time.perf_counter() - start, 1e-9)
         print(f"{name}: frame {done}/{total} (frame {frame}) {rate:.2f} frames/s", flush=True)
-
-    return report
-
-
-def _overall_progress(name, out, fields, cascades, frames):
-    """A callable printing how many of `frames` are complete on disk (every process's work),
-    when that has changed, and the rate since it was made."""
-    from .blender import bake
-
-    start = time.perf_counter()
-    before = shown = len(frames) - len(bake.missing_frames(out, fields, cascades, frames))
-
-    def report(*_):
-        nonlocal shown
-        done = len(frames) - len(bake.missing_frames(out, fields, cascades, frames))
-        if done != shown:
-            shown = done
-            rate = (done - before) / max(time.perf_counter() - start, 1e-9)
-            print(f"{name}: frame {done}/{len(frames)} {rate:.2f} frames/s", flush=True)
 
     return report
 
@@ -130,46 +90,17 @@ def run(args, open_blend, build_preset_scene):
     oceans = _oceans(scene, args.object)
     start = time.perf_counter()
     for obj in oceans:
-        folder = _folder(args, obj, len(oceans))
-        if args.chunk is not None:
-            bake.bake(
-                obj,
-                scene,
-                args.frames,
-                folder,
-                precision,
-                args.chunk,
-                args.force,
-                progress=_progress(obj.name),
-            )
-            continue
-        # The manifest (and any --force clean-up) once, then chunk 1 here, the others each in a
-        # process of its own, started first so that they load while this one bakes.
-        _plan, out, manifest = bake.prepare(obj, scene, args.frames, folder, precision, args.force)
-        first, last = manifest["frames"]
-        jobs = min(args.jobs or default_jobs(), last - first + 1)
-        base = _self_command() + ["bake", "--object", obj.name, "--frames", f"{first}-{last}"]
-        base += ["--blend", str(args.blend)] if args.blend else ["--preset", args.preset]
-        # the folder as given here, so that every process writes the same manifest
-        base += (["--out", folder] if folder else []) + (["--float32"] if args.float32 else [])
-        procs = [
-            subprocess.Popen(base + ["--chunk", f"{i}/{jobs}"], stdout=subprocess.DEVNULL)
-            for i in range(2, jobs + 1)
-        ]
-        cascades = [c["index"] for c in manifest["cascades"]]
-        report = _overall_progress(
-            obj.name, out, manifest["fields"], cascades, range(first, last + 1)
+        bake.bake(
+            obj,
+            scene,
+            args.frames,
+            _folder(args, obj, len(oceans)),
+            precision,
+            args.chunk or (1, 1),
+            args.force,
+            progress=_progress(obj.name),
+            jobs=args.jobs,
         )
-        try:
-            bake.bake(obj, scene, (first, last), folder, precision, (1, jobs), progress=report)
-            while any(p.poll() is None for p in procs):
-                time.sleep(0.2)
-                report()
-        finally:
-            codes = [p.wait() for p in procs]
-        report()
-        if any(codes):
-            raise RuntimeError(f"{obj.name}: chunk processes exited with {codes}")
     elapsed = time.perf_counter() - start
     print(f"baked {len(oceans)} ocean(s) in {elapsed:.1f} s", flush=True)
     return 0

@@ -6,10 +6,13 @@ import json
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 from bpy_session import ROOT, read_png, run_python
+
+from ocean_gerstner import bake_files
 
 pytestmark = pytest.mark.blender
 
@@ -76,7 +79,7 @@ def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
         f = engine.waves.evaluate(rest, t, ("displacement", "normal"))
         want = {k: v.reshape(64, 64, 3) for k, v in f.items()}
     for field in ("displacement", "normal"):
-        px = read_png(folder / bake.field_file(field, 7))  # [y, x]
+        px = read_png(folder / bake_files.field_file(field, 7))  # [y, x]
         got = px.transpose(1, 0, 2)
         assert got.shape == (n, n, 3)
         err = np.abs(got - want[field]).max()
@@ -90,7 +93,7 @@ def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
     path, obj, scene = _ocean_blend(tmp_path)
     bake.bake(obj, scene, frames=(3, 3), folder=str(tmp_path / "h"))
     bake.bake(obj, scene, frames=(3, 3), folder=str(tmp_path / "f"), precision="float")
-    name = bake.field_file("displacement", 3)
+    name = bake_files.field_file("displacement", 3)
     half, full = read_png(tmp_path / "h" / name), read_png(tmp_path / "f" / name)
     rel = np.abs(half - full) / np.maximum(np.abs(full), 2.0**-14)
     size_h, size_f = ((tmp_path / d / name).stat().st_size for d in "hf")
@@ -100,23 +103,24 @@ def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
 
 
 def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
-    """In-process (4 chunks one after another), the CLI's --jobs 4 (four processes) and its
-    default --jobs (one process per core)."""
+    """In this process (4 chunks one after another; 3 worker processes), the CLI's --jobs 4
+    (four worker processes) and its default --jobs (12 frames: in its own process)."""
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path, foam_decay_time=1.0)
-    one, four = tmp_path / "one", tmp_path / "four"
+    one, four, three = tmp_path / "one", tmp_path / "four", tmp_path / "three"
     bake.bake(obj, scene, folder=str(one))
     for i in range(4, 0, -1):  # any order
         bake.bake(obj, scene, folder=str(four), chunk=(i, 4))
+    bake.bake(obj, scene, folder=str(three), jobs=3)
     proc = run_python(
         ["-m", "ocean_gerstner", "bake", "--blend", str(path), "--jobs", "4"], timeout=120
     )
     assert proc.returncode == 0, proc.stderr
-    # one progress over the whole range, counting every process's frames on disk
+    # one progress over the whole range, counting every worker's frames
     assert "frame 12/12" in proc.stdout and "frames/s" in proc.stdout
     jobs = path.parent / "ocean_bake" / obj.name
-    # every process wrote the manifest this process makes for the same (default) folder
+    # the manifest this process makes for the same (default) folder
     written = json.loads((jobs / "bake.json").read_text())
     assert written == bake.prepare(obj, scene)[2]
     default = tmp_path / "default"
@@ -125,11 +129,12 @@ def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     names = _exrs(one)
-    assert len(names) == 36 and all(_exrs(d) == names for d in (four, jobs, default))
-    same = all(len({(d / n).read_bytes() for d in (one, four, jobs, default)}) == 1 for n in names)
+    folders = (one, four, three, jobs, default)
+    assert len(names) == 36 and all(_exrs(d) == names for d in folders)
+    same = all(len({(d / n).read_bytes() for d in folders}) == 1 for n in names)
     print(
-        f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 4 processes and the default "
-        f"--jobs: {same}"
+        f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 3 and 4 worker processes and "
+        f"the default --jobs: {same}"
     )
     assert same
 
@@ -140,7 +145,7 @@ def test_a_rerun_skips_complete_frames(scene, tmp_path):
     path, obj, scene = _ocean_blend(tmp_path)
     folder = tmp_path / "b"
     bake.bake(obj, scene, folder=str(folder))
-    (folder / bake.field_file("normal", 5)).unlink()
+    (folder / bake_files.field_file("normal", 5)).unlink()
     before = {p.name: p.stat().st_mtime_ns for p in folder.iterdir()}
     done = []
     bake.bake(obj, scene, folder=str(folder), progress=lambda d, t, f: done.append(f))
@@ -176,14 +181,22 @@ def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
         assert px.shape[:2] == (n, n), name
     leftovers = [p.name for p in folder.iterdir() if p.name.startswith(".")]
     print(f"killed after {len(names)} files; temporary files left: {leftovers}")
+    pids = {int(name.rpartition("-")[2]) for name in leftovers}
+    deadline = time.monotonic() + 20  # the workers die with the bake (at their next frame)
+    while any(bake_files.alive(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
     scene.frame_end = 40
+    fields, frames = ("displacement", "normal", "foam"), range(1, 41)
+    kept = set(frames) - set(bake_files.missing_frames(folder, fields, (0,), frames))
+    assert len(kept) >= 15  # about 20 frames were reported complete
     done = []
     bake.bake(obj, scene, frames=(1, 40), progress=lambda d, t, f: done.append(f))
-    assert done and min(done) >= 19  # the first frames were complete and are kept
+    assert sorted(done) == sorted(set(frames) - kept)  # the complete frames are kept
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # orphans removed
 
 
 def test_bad_input_is_refused_and_leaves_nothing(scene, tmp_path, monkeypatch):
+    from ocean_gerstner import exr_writer
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path)
@@ -197,17 +210,67 @@ def test_bad_input_is_refused_and_leaves_nothing(scene, tmp_path, monkeypatch):
         bake.bake(obj, scene, frames=(5, 30), folder=str(tmp_path / "r"))
     assert not (tmp_path / "r").exists()
 
-    def full_disk(image, filepath, scene):
+    def full_disk(filepath):
         filepath.write_bytes(b"\x76\x2f\x31\x01 half")  # a partial EXR header, then ENOSPC
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(bake, "save_image", full_disk)
-    folder = tmp_path / "full"
-    with pytest.raises(
-        bake.BakeError, match=r"could not write .*displacement_c0_0001\.exr.*No space"
-    ):
-        bake.bake(obj, scene, folder=str(folder))
-    assert [p.name for p in folder.iterdir()] == ["bake.json"]
+    # both writers (exr_writer.py's, and Blender's where the OpenEXR package is missing)
+    monkeypatch.setattr(exr_writer, "save_file", lambda header, channels, path: full_disk(path))
+    monkeypatch.setattr(bake, "save_image", lambda image, path, scene: full_disk(path))
+    for writer in ("OpenEXR", "Blender"):
+        if writer == "Blender":
+            monkeypatch.setattr(exr_writer, "OpenEXR", None)
+        folder = tmp_path / f"full-{writer}"
+        with pytest.raises(
+            bake.BakeError, match=r"could not write .*displacement_c0_0001\.exr.*No space"
+        ):
+            bake.bake(obj, scene, folder=str(folder))
+        assert [p.name for p in folder.iterdir()] == ["bake.json"], writer
+
+
+def test_a_failing_worker_is_named_and_leaves_whole_files(scene, tmp_path):
+    """A worker process that cannot write a file (a folder in its way): the bake fails naming
+    that file, every EXR left is whole, and a re-run once the way is clear completes it."""
+    from ocean_gerstner.blender import bake, exr_layout
+
+    path, obj, scene = _ocean_blend(tmp_path)
+    folder = tmp_path / "b"
+    folder.mkdir()
+    (folder / bake_files.field_file("normal", 7)).mkdir()
+    with pytest.raises(bake.BakeError, match=r"could not write .*normal_c0_0007\.exr"):
+        bake.bake(obj, scene, folder=str(folder), jobs=2)
+    exrs = [p for p in folder.iterdir() if p.suffix == ".exr" and p.is_file()]
+    assert all(exr_layout.problem(p) is None for p in exrs)
+    (folder / bake_files.field_file("normal", 7)).rmdir()
+    done = []
+    bake.bake(obj, scene, folder=str(folder), jobs=2, progress=lambda d, t, f: done.append(f))
+    print(f"{len(exrs)} whole files kept after the failure; the re-run wrote frames {done}")
+    assert 7 in done and len(_exrs(folder)) == 36
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+def test_both_writers_give_blender_the_same_pixels(scene, tmp_path, monkeypatch):
+    """Blender's own EXR writer (the fallback without the OpenEXR package) is the reference for
+    the package's files: Blender decodes equal pixels, of every field, half and float."""
+    from ocean_gerstner import exr_writer
+    from ocean_gerstner.blender import bake
+
+    path, obj, scene = _ocean_blend(tmp_path)
+    for precision in ("half", "float"):
+        ours = tmp_path / f"openexr-{precision}"
+        bake.bake(obj, scene, frames=(4, 5), folder=str(ours), precision=precision)
+        with monkeypatch.context() as m:
+            m.setattr(exr_writer, "OpenEXR", None)
+            blender = tmp_path / f"blender-{precision}"
+            bake.bake(obj, scene, frames=(4, 5), folder=str(blender), precision=precision)
+        names = _exrs(ours)
+        assert names == _exrs(blender) and len(names) == 6
+        for name in names:
+            a, b = read_png(ours / name), read_png(blender / name)
+            assert np.array_equal(a, b), (precision, name, np.abs(a - b).max())
+            size_a, size_b = ((d / name).stat().st_size for d in (ours, blender))
+            assert size_a <= size_b * 1.01, (name, size_a, size_b)
+        print(f"{precision}: {len(names)} files decode identically from both writers")
 
 
 def test_a_bake_of_other_settings_is_not_mixed_in(scene, tmp_path):

@@ -8,6 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from ocean_gerstner import bake_files
+
 pytestmark = pytest.mark.blender
 
 FRAMES = (1, 3)
@@ -86,7 +88,7 @@ def test_a_cascade_bake_holds_each_cascades_tiles(scene, tmp_path):
             "slope": np.concatenate([tile["slope"], jt[..., 0:2]], axis=-1),
         }
         for field, value in want.items():
-            got = _rgba(folder / bake.field_file(field, 2, c))
+            got = _rgba(folder / bake_files.field_file(field, 2, c))
             err = np.abs(got - value).max()
             print(f"cascade {c} {field}: max |EXR − core| = {err:.2g} of {np.abs(value).max():.3g}")
             assert got.shape == value.shape
@@ -128,8 +130,8 @@ def test_baked_cascades_displace_the_mesh_like_the_live_addon(scene, tmp_path, p
         reach = np.abs(rest.reshape(-1, 3)[:, :2]).max(axis=1)
         bound = 0.0
         for c in manifest["cascades"]:
-            a = _rgba(folder / bake.field_file("displacement", frame, c["index"]))
-            b = _rgba(folder / bake.field_file("slope", frame, c["index"]))
+            a = _rgba(folder / bake_files.field_file("displacement", frame, c["index"]))
+            b = _rgba(folder / bake_files.field_file("slope", frame, c["index"]))
             gradient = max(np.abs(a[..., 3]).max(), np.abs(b).max())
             shift = 2.0**-23 * (reach + c["period"]) * gradient
             bound = bound + np.sqrt(2.0) * (quantum * np.abs(a[..., :3]).max() + shift)
@@ -160,20 +162,20 @@ def test_cascade_bakes_chunk_resume_and_name_a_missing_or_corrupt_file(scene, tm
     names = sorted(p.name for p in one.glob("*.exr"))
     assert len(names) == 18
     assert all((one / n).read_bytes() == (two / n).read_bytes() for n in names)
-    (one / bake.field_file("slope", 2, 1)).unlink()
+    (one / bake_files.field_file("slope", 2, 1)).unlink()
     done = []
     bake.bake(obj, scene, folder=str(one), progress=lambda d, t, f: done.append(f))
-    assert done == [2] and (one / bake.field_file("slope", 2, 1)).is_file()
+    assert done == [2] and (one / bake_files.field_file("slope", 2, 1)).is_file()
 
     bake.bake(obj, scene)  # the default folder, for the playback
     folder = path.parent / "ocean_bake" / obj.name
-    missing = folder / bake.field_file("slope", 2, 2)
+    missing = folder / bake_files.field_file("slope", 2, 2)
     missing.rename(tmp_path / "aside.exr")
     with pytest.raises(RuntimeError, match=r"slope_c2_0002\.exr' is missing"):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
     assert obj.ocean_gerstner.playback == "LIVE" and not obj.modifiers  # nothing changed
     (tmp_path / "aside.exr").rename(missing)
-    corrupt = folder / bake.field_file("displacement", 3, 1)
+    corrupt = folder / bake_files.field_file("displacement", 3, 1)
     corrupt.write_bytes(corrupt.read_bytes()[:200])
     with pytest.raises(RuntimeError, match=r"displacement_c1_0003\.exr' is corrupt"):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")

@@ -24,7 +24,6 @@ def cli(*args):
         (["bake"], "one of the arguments --blend --preset is required"),
         (["bake", "--blend", "x.blend", "--chunk", "3/2"], "chunk = '3/2'"),
         (["bake", "--blend", "x.blend", "--jobs", "0"], "jobs = '0'"),
-        (["bake", "--blend", "x.blend", "--jobs", "2", "--chunk", "1/2"], "not allowed with"),
         ([], "required"),
     ],
 )

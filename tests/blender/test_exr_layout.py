@@ -7,19 +7,24 @@ import pytest
 pytestmark = pytest.mark.blender
 
 
+@pytest.mark.parametrize("writer", ["OpenEXR", "Blender"])
 @pytest.mark.parametrize("precision, channels", [("half", 4), ("half", 3), ("float", 3)])
-def test_whole_files_pass_and_every_cut_is_found(scene, tmp_path, precision, channels):
+def test_whole_files_pass_and_every_cut_is_found(scene, tmp_path, precision, channels, writer):
     import bpy
 
+    from ocean_gerstner import exr_writer
     from ocean_gerstner.blender import bake, exr_layout
 
     values = np.random.default_rng(1).normal(size=(40, 40, channels)).astype(np.float32)
-    writer = bake._Writer(precision)
     path = tmp_path / "field.exr"
-    try:
-        writer.write(path, values)
-    finally:
-        writer.close()
+    if writer == "OpenEXR":
+        exr_writer.write(path, values, precision)
+    else:
+        blender = bake._Writer(precision)
+        try:
+            blender.write(path, values)
+        finally:
+            blender.close()
     assert exr_layout.problem(path) is None
     image = bpy.data.images.load(str(path))
     assert tuple(image.size) == (40, 40)  # Blender reads what the check called whole

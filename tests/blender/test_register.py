@@ -72,6 +72,13 @@ user = str(mod.user_dir())
 assert user.startswith(os.environ["BLENDER_USER_RESOURCES"]), user
 bpy.context.scene.frame_set(5)
 assert obj.ocean_gerstner.last_error == "", obj.ocean_gerstner.last_error
+# a bake over two worker processes, which import the package under its extension name
+scene = bpy.context.scene
+scene.frame_start, scene.frame_end = 1, 4
+out = os.path.join(os.environ["BLENDER_USER_RESOURCES"], "bake")
+manifest = sys.modules[name + ".blender.bake"].bake(obj, scene, folder=out, jobs=2)
+exrs = [f for f in os.listdir(out) if f.endswith(".exr")]
+assert len(exrs) == 4 * len(manifest["fields"]), exrs
 print("INSTALLED", user)
 """
 
@@ -103,6 +110,9 @@ def test_extension_builds_validates_installs_and_enables(tmp_path):
     installed = tmp_path / "user" / "extensions" / "user_default" / "ocean_gerstner"
     assert (installed / "blender_manifest.toml").is_file()
     assert (installed / "presets" / "moderate_sea.json").is_file()
+    # the bundled wheel of this platform, installed where Blender puts extensions' wheels
+    site = tmp_path / "user" / "extensions" / ".local" / "lib" / "python3.11" / "site-packages"
+    assert list(site.glob("OpenEXR*.so")) or list(site.glob("OpenEXR*.pyd"))
 
 
 def test_a_failing_script_exits_1_with_its_traceback_on_every_blender():

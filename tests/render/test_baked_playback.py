@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 from bpy_session import read_png, run_python
 
+from ocean_gerstner import bake_files
+
 pytestmark = [pytest.mark.blender, pytest.mark.render]
 
 SHOTS = (1, 50, 100)
@@ -151,13 +153,13 @@ def test_missing_corrupt_and_stale_bakes_are_named(scene, tmp_path):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
     bake.bake(obj, scene)
     folder = tmp_path / "ocean_bake" / "Ocean"
-    missing = folder / bake.field_file("normal", 4)
+    missing = folder / bake_files.field_file("normal", 4)
     missing.rename(tmp_path / "aside.exr")
     with pytest.raises(RuntimeError, match=r"normal_c0_0004\.exr' is missing"):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
     assert obj.ocean_gerstner.playback == "LIVE" and not obj.modifiers  # nothing changed
     (tmp_path / "aside.exr").rename(missing)
-    corrupt = folder / bake.field_file("foam", 6)
+    corrupt = folder / bake_files.field_file("foam", 6)
     corrupt.write_bytes(corrupt.read_bytes()[:200])
     with pytest.raises(RuntimeError, match=r"foam_c0_0006\.exr' is corrupt"):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
@@ -174,7 +176,7 @@ def test_missing_corrupt_and_stale_bakes_are_named(scene, tmp_path):
     assert bpy.ops.ocean_gerstner.bake(overwrite=True) == {"FINISHED"}  # the re-bake
     assert playback.stale_message(obj, scene) is None
     # Stock Blender with a frame missing: an empty image for it, never a crash.
-    (folder / bake.field_file("displacement", 3)).unlink()
+    (folder / bake_files.field_file("displacement", 3)).unlink()
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     args = ["render", "--blend", str(blend), "--frames", "3-3", "--out", str(tmp_path / "r")]
     proc = run_python(["-m", "ocean_gerstner", *args], timeout=120)

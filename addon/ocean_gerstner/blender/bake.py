@@ -10,29 +10,35 @@ i·n + j). `bake.json` records the
 parameters, frame range, fps, fields, cascades and a checksum of everything the pixels depend
 on; a bake whose checksum differs from the current settings is stale.
 
-The EXR writer is Blender's own image API: `Image.save_render(path, scene=<private scene>)`
+The EXR writer is the OpenEXR package (exr_writer.py, why there), and the frames are split over
+worker processes (bake_pool.py) that never import bpy. Without the package the bake runs in
+this process with Blender's own image API: `Image.save_render(path, scene=<private scene>)`
 with that scene's `render.image_settings` (OPEN_EXR, colour depth "16" (half, the default) or
-"32", ZIP, RGB). Chosen over `Image.save()` because the depth and codec are set explicitly per
-call instead of inherited from the image, the bytes are deterministic (no time stamp in the
-header: 1 and 4 chunks give identical files) and Non-Color float pixels are written unchanged
-(EXR output applies no view transform). A private scene keeps the user's render settings
-untouched. Blender ignores the BW colour mode for EXR, so one-channel fields are written grey.
+"32", ZIP, RGB), which sets depth and codec per call, writes no time stamp and writes
+Non-Color float pixels unchanged; a private scene keeps the user's render settings untouched.
+Blender decodes the same pixels from both writers.
 
 Every file is written to a temporary name in the same folder and renamed into place, so a
 killed bake leaves complete frames and no half-written EXR; a re-run skips complete frames.
 """
 
-import concurrent.futures
 import hashlib
 import json
+import math
 import os
 import pathlib
-import socket
 
 import bpy
 import numpy as np
 
-from .. import translate
+from .. import bake_frames, bake_pool, exr_writer, translate
+from ..bake_files import (
+    BakeError,
+    atomic_write_text,
+    missing_frames,
+    remove_orphans,
+    temporary,
+)
 from ..core import GridSampler
 from . import cascade_bake, floor, sun
 from . import mesh as ocean_mesh
@@ -41,22 +47,11 @@ BAKE_ROOT = "//ocean_bake"
 MANIFEST = "bake.json"
 FORMAT_VERSION = 1
 DEPTHS = {"half": "16", "float": "32"}
-_TMP_SUFFIX = ".partial-"
+# Frames a worker process must have before the default splits a bake: one costs about as much
+# as a worker's start (a fresh Python importing numpy and the engine, about 0.3 s).
+FRAMES_PER_WORKER = 16
 _WRITER_SCENE = "ocean_gerstner bake writer"
 _IMAGE = "ocean_gerstner bake buffer"
-
-
-class BakeError(ValueError):
-    """A bake or a baked playback that cannot go on; the message names the file or setting."""
-
-
-def field_file(field, frame, cascade=0):
-    return f"{field}_c{cascade}_{frame:04d}.exr"
-
-
-def frame_files(fields, cascades, frame):
-    """The file names of one baked frame: every field of every cascade index."""
-    return [field_file(field, frame, c) for c in cascades for field in fields]
 
 
 def default_dir(obj):
@@ -132,6 +127,27 @@ class Plan:
             "time_speed": s.time_speed,
         }
 
+    def job(self, out, frames):
+        """The bpy-free description of writing `frames` into the folder `out`."""
+        s = self.obj.ocean_gerstner
+        caustics = None
+        if self.caustics:
+            caustics = (s.floor_depth, floor.local_sun(self.obj, self.sun), s.tile_size)
+        return bake_frames.Job(
+            model=self.model,
+            detail=self.detail,
+            steepness=s.steepness,
+            fields=tuple(self.fields),
+            tiled=self.tiled,
+            n=self.n,
+            size=s.size,
+            foam=self.foam,
+            caustics=caustics,
+            out=str(out),
+            frames=list(frames),
+            times=[translate.ocean_time(frame, self.fps, s) for frame in frames],
+        )
+
     def manifest(self, frames, folder):
         manifest = {
             "format": FORMAT_VERSION,
@@ -194,45 +210,6 @@ def read_manifest(folder):
     return data
 
 
-def _temporary(path):
-    """A hidden name beside `path` for this process, not ending in .exr or .json: nothing that
-    reads the bake ever takes a half-written file for a frame."""
-    return path.with_name(f".{path.name}{_tmp_suffix()}{os.getpid()}")
-
-
-def _tmp_suffix():
-    return f"{_TMP_SUFFIX}{socket.gethostname()}-"
-
-
-def _remove_orphans(folder):
-    """Delete temporary files of this host's bake processes that no longer run (a killed
-    bake); other hosts' (a farm's shared folder) are theirs to finish."""
-    suffix = _tmp_suffix()
-    for tmp in folder.glob(f".*{suffix}*"):
-        pid = tmp.name.rpartition(suffix)[2]
-        if pid.isdigit() and not _alive(int(pid)):
-            tmp.unlink(missing_ok=True)
-
-
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _atomic_write_text(path, text):
-    tmp = _temporary(path)
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def chunk_frames(frames, chunk):
     """The frames of chunk (i, n), 1 ≤ i ≤ n: the i-th of n contiguous, near-equal blocks."""
     first, last = frames
@@ -274,7 +251,7 @@ class _Writer:
         self.scene.render.image_settings.color_mode = "RGBA" if four else "RGB"
         rgba[..., : 4 if four else 3] = v.transpose(1, 0, 2) if v.ndim == 3 else v.T[..., None]
         image.pixels.foreach_set(rgba.ravel())
-        tmp = _temporary(path)
+        tmp = temporary(path)
         try:
             save_image(image, tmp, self.scene)
             if not tmp.is_file() or tmp.stat().st_size == 0:
@@ -312,10 +289,10 @@ def prepare(obj, scene, frames=None, folder=None, precision="half", overwrite=Fa
     out = resolve_dir(folder)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = _temporary(out / "probe")
+        probe = temporary(out / "probe")
         probe.write_bytes(b"")
         probe.unlink()
-        _remove_orphans(out)
+        remove_orphans(out)
     except OSError as exc:
         raise BakeError(f"bake folder {str(out)!r} is not writable: {exc}") from exc
     old = read_manifest(out)
@@ -328,7 +305,7 @@ def prepare(obj, scene, frames=None, folder=None, precision="half", overwrite=Fa
         for path in out.glob("*_c*_*.exr"):
             path.unlink()
     manifest = plan.manifest((first, last), folder)
-    _atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
+    atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True))
     return plan, out, manifest
 
 
@@ -341,94 +318,31 @@ def bake(
     chunk=(1, 1),
     overwrite=False,
     progress=None,
+    jobs=None,
 ):
-    """prepare(), then write chunk (i, n)'s frames, skipping complete ones. `progress(done,
-    total, frame)` is called after each frame written. Returns the manifest."""
+    """prepare(), then write chunk (i, n)'s frames, skipping complete ones, with `jobs` worker
+    processes (default: one per core, each with at least FRAMES_PER_WORKER frames; 1 = in this
+    process). `progress(done, total, frame)` is called here after each frame written. Returns
+    the manifest. The files are the same bytes however the frames were split."""
     plan, out, manifest = prepare(obj, scene, frames, folder, precision, overwrite)
     todo = missing_frames(
         out, plan.fields, plan.cascade_indices, chunk_frames(manifest["frames"], chunk)
     )
-    if todo:
-        write = _bake_textured if plan.model.textured else _bake_frames
-        write(plan, out, todo, progress)
-    return manifest
-
-
-def missing_frames(out, fields, cascades, frames):
-    """The frames of `frames` that lack a file of one of `fields` of one of `cascades` (indices)
-    in the folder `out`."""
-    names = set(os.listdir(out))
-    return [f for f in frames if not names.issuperset(frame_files(fields, cascades, f))]
-
-
-def _bake_frames(plan, out, frames, progress):
-    """Evaluate and write `frames`. The next frame is evaluated (numpy only, no bpy) on a worker
-    thread while this one's EXRs are written; `Image.save_render` holds the GIL, so the two
-    overlap only outside it (the CLI spreads a bake over cores with processes instead)."""
-    s = plan.obj.ocean_gerstner
-    engine = plan.model(plan.detail, s.steepness)
-    times = [translate.ocean_time(frame, plan.fps, s) for frame in frames]
-    if plan.tiled:  # the tile alone: no mesh evaluated only to be reordered into it
-        history = None if plan.foam is None else engine.tile_foam_history(*plan.foam)
-
-        def evaluate(t):
-            return {"tile": engine.tile(t, history, jacobian=plan.caustics)}
+    if not todo:
+        return manifest
+    job = plan.job(out, todo)
+    if jobs is None:
+        jobs = min(bake_pool.default_jobs(), math.ceil(len(todo) / FRAMES_PER_WORKER))
+    if not exr_writer.available():  # the add-on run without its wheels: Blender writes
+        writer = _Writer(precision)
+        try:
+            bake_frames.run(job, writer.write, progress)
+        finally:
+            writer.close()
+    elif jobs > 1:
+        bake_pool.run(job, precision, jobs, progress)
     else:
-        rest = ocean_mesh.rest_xy(s.size, plan.n)
-        prepared = engine.prepare(rest)
-        history = None if plan.foam is None else engine.foam_history(prepared, *plan.foam)
-        rest32 = np.zeros((len(rest), 3), np.float32)
-        rest32[:, :2] = rest
-
-        def evaluate(t):
-            # FFT caustics come from the tile even where the mesh is off its nodes
-            c = plan.caustics
-            result = engine.evaluate(prepared, t, history, jacobian=c, tile=c)
-            if "displacement" not in result:  # the model gave positions: the bake stores offsets
-                result["displacement"] = np.subtract(result.pop("position"), rest32)
-            return result
-
-    writer = _Writer(plan.precision)
-    pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
-    try:
-        pending = pool.submit(evaluate, times[0])
-        for done, frame in enumerate(frames, 1):
-            result = pending.result()
-            if done < len(frames):
-                pending = pool.submit(evaluate, times[done])
-            grid = result["tile"] if plan.tiled else _vertex_grid(result, plan.n)
-            for name in plan.fields:
-                if name == "caustics":
-                    values = floor.caustic_field(plan.obj, plan.sun, result, plan.n)[0]
-                else:
-                    values = grid[name]
-                writer.write(out / field_file(name, frame), values)
-            if progress is not None:
-                progress(done, len(frames), frame)
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-        writer.close()
-
-
-def _vertex_grid(result, n):
-    """The mesh fields as (n, n, ...) grids, [i, j] = vertex i·n + j."""
-    return {
-        name: value.reshape((n, n) + value.shape[1:])
-        for name, value in result.items()
-        if isinstance(value, np.ndarray)
-    }
-
-
-def _bake_textured(plan, out, frames, progress):
-    """A textured model's frames: every cascade's images (cascade_bake.Images) through the same
-    writer, one frame after another."""
-    images = cascade_bake.Images(plan)
-    writer = _Writer(plan.precision)
-    try:
-        for done, frame in enumerate(frames, 1):
-            for field, cascade, pixels in images(frame):
-                writer.write(out / field_file(field, frame, cascade), pixels)
-            if progress is not None:
-                progress(done, len(frames), frame)
-    finally:
-        writer.close()
+        bake_frames.run(
+            job, lambda path, values: exr_writer.write(path, values, precision), progress
+        )
+    return manifest

@@ -6,11 +6,8 @@ the live ocean uploads (core.cascade_images.ImageFrames), each cascade's periodi
 - `slope_c<k>_####.exr` (image B): RGBA = (∂h/∂x, ∂h/∂y, λ∂Dx/∂x, λ∂Dy/∂y)
 
 No mesh is baked: the horizon mesh belongs to a viewpoint, the images to the sea alone.
-bake.py writes them with its EXR writer; cascade_playback.py plays them.
+bake_frames.py writes them; cascade_playback.py plays them.
 """
-
-from .. import translate
-from ..core import cascade_images
 
 FIELDS = ("displacement", "slope")
 CHANNELS = {
@@ -31,18 +28,3 @@ def manifest_entries(plan):
         for c, (size, n) in enumerate(zip(ocean.sizes, ocean.resolutions, strict=True))
     ]
     return {"cascades": cascades, "channels": CHANNELS}
-
-
-class Images:
-    """Call with a scene frame: (field, cascade, (N, N, 4) pixels indexed [x, y]) of every
-    cascade, from one ImageFrames kept over the frames."""
-
-    def __init__(self, plan):
-        self.plan = plan
-        self.frames = cascade_images.ImageFrames(_ocean(plan))
-
-    def __call__(self, frame):
-        t = translate.ocean_time(frame, self.plan.fps, self.plan.obj.ocean_gerstner)
-        for c, pair in enumerate(self.frames(t)):
-            for field, pixels in zip(FIELDS, pair, strict=True):
-                yield field, c, pixels.transpose(1, 0, 2)  # Blender's rows are y

@@ -22,7 +22,6 @@ FLOOR_TAG = "ocean_gerstner_floor"
 # lagoon sea RGB 0.52 against 0.60).
 SHADOWLESS_WATER_OK = bpy.app.version >= (4, 5, 0)
 FLOOR_COLOR = (0.55, 0.47, 0.33, 1.0)  # wet sand
-MAX_CAUSTIC_RESOLUTION = 512
 
 
 def find_floor(ocean_obj):
@@ -138,29 +137,15 @@ def update_caustics(ocean_obj, sun, result, grid_n):
     _show(find_floor(ocean_obj), write_image(caustic_image_name(ocean_obj), image), offset, period)
 
 
+def local_sun(ocean_obj, sun):
+    """The world-space unit vector `sun` in the ocean's object space (unit length)."""
+    v = np.array(ocean_obj.matrix_world.inverted().to_3x3() @ Vector(sun))
+    return v / np.linalg.norm(v)
+
+
 def caustic_field(ocean_obj, sun, result, grid_n):
-    """(image (R, R) indexed [x, y], offset (x, y), period) of the floor's caustics for this
-    frame's fields. FFT: the periodic tile (its "tile" fields); Gerstner: the mesh's
-    grid_n × grid_n vertices, taken as one tile (light leaving one edge re-enters at the other,
-    a small error at the plane's rim only)."""
+    """core.caustics.frame_field for `ocean_obj` lit by the world-space `sun`."""
     s = ocean_obj.ocean_gerstner
-    tile = result.get("tile")
-    if tile is not None:
-        disp, normal, jac = tile["displacement"], tile["normal"], tile["jacobian"]
-        period, offset = s.tile_size, (0.0, 0.0)
-    else:
-        shape = (grid_n, grid_n)
-        disp = result["displacement"].reshape(*shape, 3)
-        normal = result["normal"].reshape(*shape, 3)
-        jac = result["jacobian"].reshape(shape)
-        period, offset = s.size * grid_n / (grid_n - 1), (-0.5 * s.size, -0.5 * s.size)
-    local_sun = np.array(ocean_obj.matrix_world.inverted().to_3x3() @ Vector(sun))
-    local_sun /= np.linalg.norm(local_sun)
-    res = min(disp.shape[0], MAX_CAUSTIC_RESOLUTION)
-    if local_sun[2] <= 1e-3:  # the sun is down: no direct light reaches the floor
-        image = np.zeros((res, res))
-    else:
-        image = caustics.caustic_image(
-            disp, normal, period, s.floor_depth, local_sun, resolution=res, jacobian=jac
-        )
-    return image, offset, period
+    return caustics.frame_field(
+        result, grid_n, s.tile_size, s.size, s.floor_depth, local_sun(ocean_obj, sun)
+    )

@@ -6,17 +6,12 @@ A plane of `size` metres centred on the object origin with n × n vertices; vert
 
 import numpy as np
 
+from ..core.sampling import rest_xy
+
 NORMAL_ATTR = "ocean_normal"  # FLOAT_VECTOR, POINT: object-space unit normal from the engine
 FOAM_ATTR = "ocean_foam"  # FLOAT, POINT: foam coverage 0..1
 REST_ATTR = "ocean_rest"  # FLOAT_VECTOR, POINT: undisplaced position (texture coordinates)
 GRID_KEY = "ocean_gerstner_grid"  # mesh ID property: [size, n] of the grid it holds
-
-
-def rest_xy(size, n):
-    """(n*n, 2) float64 rest positions of the grid, in vertex order."""
-    axis = np.linspace(-0.5 * size, 0.5 * size, n)
-    x, y = np.meshgrid(axis, axis, indexing="ij")
-    return np.stack([x.ravel(), y.ravel()], axis=1)
 
 
 def _quads(n):

@@ -18,7 +18,8 @@ A textured model (FFT Cascades) plays its per-cascade images on the horizon mesh
 import bpy
 import numpy as np
 
-from .. import translate
+from .. import bake_files, translate
+from ..core import caustics
 from . import bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
@@ -52,11 +53,11 @@ def check(obj, scene, read_images=True):
     for cascade in manifest["cascades"]:
         for field in manifest["fields"]:
             for frame in range(first, last + 1):
-                path = out_dir / bake.field_file(field, frame, cascade["index"])
+                path = out_dir / bake_files.field_file(field, frame, cascade["index"])
                 if not path.is_file():
                     raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
             for frame in sorted({first, last}) if read_images else ():
-                path = out_dir / bake.field_file(field, frame, cascade["index"])
+                path = out_dir / bake_files.field_file(field, frame, cascade["index"])
                 _check_readable(path, field, cascade["resolution"])
     return manifest
 
@@ -74,8 +75,8 @@ def _check_readable(path, field, want):
         has_data = image.has_data or size != (0, 0)
     finally:
         bpy.data.images.remove(image)
-    if field == "caustics":  # caustics are at most floor.MAX_CAUSTIC_RESOLUTION wide
-        want = min(want, floor.MAX_CAUSTIC_RESOLUTION)
+    if field == "caustics":  # caustics are at most caustics.MAX_RESOLUTION wide
+        want = min(want, caustics.MAX_RESOLUTION)
     if not has_data or size != (want, want):
         raise bake.BakeError(
             f"baked file {str(path)!r} is corrupt or of another bake: {size[0]}×{size[1]} "

@@ -4,7 +4,7 @@ Image Texture (its Frame input) or by a shader Image Texture (its image user).""
 
 import bpy
 
-from . import bake
+from .. import bake_files
 from .nodes import inp, out
 
 MODIFIER = "Ocean Bake"  # the Geometry Nodes modifier that plays a bake
@@ -40,7 +40,7 @@ def load(obj, field, manifest, cascade=0):
     if old is not None:
         bpy.data.images.remove(old)
     first = manifest["frames"][0]
-    path = f"{manifest['folder']}/{bake.field_file(field, first, cascade)}"
+    path = f"{manifest['folder']}/{bake_files.field_file(field, first, cascade)}"
     image = bpy.data.images.load(bpy.path.abspath(path), check_existing=False)
     image.name = name
     image.filepath = path  # stays relative to the .blend

@@ -16,6 +16,7 @@ from . import ranges
 
 WATER_IOR = 1.333
 SUN_ANGULAR_RADIUS = math.radians(0.2666)  # the sun's disc, seen from the Earth
+MAX_RESOLUTION = 512  # a frame's caustic image is at most this wide
 
 
 def fresnel_dielectric(cos_i, ior=WATER_IOR):
@@ -141,3 +142,29 @@ def _gaussian_periodic(image, sigma_px):
     fr = np.fft.rfftfreq(res)
     kernel = np.exp(-2.0 * (np.pi * sigma_px) ** 2 * (f[:, None] ** 2 + fr[None, :] ** 2))
     return np.fft.irfft2(np.fft.rfft2(image) * kernel, s=image.shape)
+
+
+def frame_field(result, grid_n, tile_size, size, floor_depth, local_sun):
+    """(image (R, R) indexed [x, y], offset (x, y), period) of a floor's caustics for one
+    frame's fields `result`, lit by `local_sun` (object space, unit). FFT: the periodic tile
+    (its "tile" fields); Gerstner: the mesh's grid_n × grid_n vertices of a `size` plane, taken
+    as one tile (light leaving one edge re-enters at the other, a small error at the plane's
+    rim only)."""
+    tile = result.get("tile")
+    if tile is not None:
+        disp, normal, jac = tile["displacement"], tile["normal"], tile["jacobian"]
+        period, offset = tile_size, (0.0, 0.0)
+    else:
+        shape = (grid_n, grid_n)
+        disp = result["displacement"].reshape(*shape, 3)
+        normal = result["normal"].reshape(*shape, 3)
+        jac = result["jacobian"].reshape(shape)
+        period, offset = size * grid_n / (grid_n - 1), (-0.5 * size, -0.5 * size)
+    res = min(disp.shape[0], MAX_RESOLUTION)
+    if local_sun[2] <= 1e-3:  # the sun is down: no direct light reaches the floor
+        image = np.zeros((res, res))
+    else:
+        image = caustic_image(
+            disp, normal, period, floor_depth, local_sun, resolution=res, jacobian=jac
+        )
+    return image, offset, period

@@ -6,6 +6,14 @@ import numpy as np
 from . import checks
 
 
+def rest_xy(size, n):
+    """(n*n, 2) float64 rest positions of an n × n grid over a `size` plane centred on 0, in
+    vertex order: vertex i·n + j rests at (-size/2 + i·size/(n-1), -size/2 + j·size/(n-1))."""
+    axis = np.linspace(-0.5 * size, 0.5 * size, n)
+    x, y = np.meshgrid(axis, axis, indexing="ij")
+    return np.stack([x.ravel(), y.ravel()], axis=1)
+
+
 class GridSampler:
     """Precomputed gather indices and weights for (M, 2) rest points on an N×N periodic tile of
     side L, where grid node [i, j] rests at (i·L/N, j·L/N). Build once per mesh; calling it on an

@@ -1,0 +1,103 @@
+"""A bake's frames over worker processes, one per core: plain Pythons (this interpreter,
+`sys.executable`, which inside Blender is its bundled Python) that import this package but not
+bpy, so each starts in a fraction of a second and none waits for another's GIL.
+
+A worker imports this package under the name it has here (e.g. `bl_ext.user_default.
+ocean_gerstner` for an installed extension) and with this process's `sys.path` (where the
+extension's wheels are), so the pickled job's classes resolve to the same modules.
+"""
+
+import json
+import os
+import pathlib
+import pickle
+import queue
+import subprocess
+import sys
+import tempfile
+import threading
+
+from .bake_files import BakeError
+
+_PACKAGE = __name__.rpartition(".")[0]
+_BOOT = """
+import importlib.util, json, sys, types
+if sys.platform == "linux":  # die with the parent at once (elsewhere: at the next report)
+    import ctypes, signal
+    ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+name, folder, path = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+sys.path[:] = path
+parts = name.split(".")
+for i in range(1, len(parts)):  # the empty parents of an extension's package name
+    sys.modules.setdefault(".".join(parts[:i]), types.ModuleType(".".join(parts[:i])))
+spec = importlib.util.spec_from_file_location(
+    name, folder + "/__init__.py", submodule_search_locations=[folder]
+)
+package = importlib.util.module_from_spec(spec)
+sys.modules[name] = package
+spec.loader.exec_module(package)
+importlib.import_module(name + ".bake_frames").main()
+"""
+
+
+def default_jobs():
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
+def _command():
+    folder = str(pathlib.Path(__file__).parent)
+    return [sys.executable, "-c", _BOOT, _PACKAGE, folder, json.dumps(sys.path)]
+
+
+def run(job, precision, jobs, progress=None):
+    """Write `job`'s frames with `jobs` workers; progress(done, total, frame) is called here
+    (Blender's UI may be touched from it) as each worker reports a frame. BakeError with the
+    worker's reason when one fails; the others are stopped, and what they completed stays."""
+    workers = []
+    reports = queue.Queue()  # (worker index, frame) or (worker index, None) at its end
+    try:
+        for i, part in enumerate(job.split(jobs)):
+            errors = tempfile.TemporaryFile()  # a file, not a pipe: a chatty worker never blocks
+            proc = subprocess.Popen(
+                _command(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors
+            )
+            proc.errors = errors
+            workers.append(proc)
+            threading.Thread(target=_relay, args=(i, proc.stdout, reports), daemon=True).start()
+            proc.stdin.write(pickle.dumps((part, precision)))
+            proc.stdin.close()
+        done, running = 0, len(workers)
+        while running:
+            i, frame = reports.get()
+            if frame is None:
+                running -= 1
+                if workers[i].wait() != 0:
+                    raise BakeError(_failure(workers[i]))
+                continue
+            done += 1
+            if progress is not None:
+                progress(done, len(job.frames), frame)
+    finally:
+        for proc in workers:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+            proc.errors.close()
+
+
+def _relay(i, stream, reports):
+    for line in stream:
+        reports.put((i, int(line)))
+    stream.close()
+    reports.put((i, None))
+
+
+def _failure(proc):
+    proc.errors.seek(0)
+    lines = proc.errors.read().decode(errors="replace").strip().splitlines()
+    reason = lines[-1] if lines else f"exit status {proc.returncode}"
+    # a BakeError's message names the file; other failures keep their exception's name
+    if reason.startswith("BakeError: "):
+        return reason.removeprefix("BakeError: ")
+    return f"a bake worker failed: {reason}"
