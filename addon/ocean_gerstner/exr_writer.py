@@ -6,10 +6,8 @@ processes (bake_pool.py) write frames without starting Blender, one per core; Bl
 holds Python's GIL, so one Blender process writes one file at a time. It is also faster
 (measured 11 ms against 20-25 ms for a 256² RGB half ZIP file). The layout is Blender's own:
 scanline, ZIP, channels R, G, B (and A), half or float, no time stamp (the bytes are
-deterministic); Blender decodes identical pixels from either writer. One-channel fields
-(foam, caustics) hold a single channel Y, not three copies: less to compress and store. Where
-the package is missing (the add-on run from source without it), blender/bake.py writes with
-Blender.
+deterministic); Blender decodes identical pixels from either writer. Where the package is
+missing (the add-on run from source without it), blender/bake.py writes with Blender.
 """
 
 import os
@@ -32,14 +30,15 @@ def available():
 
 def write(path, values, precision):
     """Write the (R, R) or (R, R, 3|4) field `values` (indexed [x, y]) to `path` through a
-    temporary file in the same folder. A one-channel field is one luminance channel Y, which
-    Blender reads as grey (R = G = B = Y), the pixels Blender's own writer stores in three."""
-    v = np.asarray(values, dtype=np.float32)
-    v = v[..., None] if v.ndim == 2 else v
-    # EXR rows run from the top (largest y) down, x fastest
-    rows = v.transpose(1, 0, 2)[::-1].astype(TYPES[precision])
-    names = "Y" if v.shape[2] == 1 else "RGBA"[: v.shape[2]]
-    channels = {name: np.ascontiguousarray(rows[..., i]) for i, name in enumerate(names)}
+    temporary file in the same folder. A one-channel field is written grey (R = G = B), as
+    Blender's writer does: ZIP stores the three copies in fewer bytes than a lone luminance
+    channel Y (measured on baked foam: 110 kB against 117 kB at 256²)."""
+    v = np.asarray(values)
+    planes = [v] * 3 if v.ndim == 2 else [v[..., i] for i in range(v.shape[2])]
+    # EXR rows run from the top (largest y) down, x fastest: each plane [x, y] flipped and
+    # transposed, cast in the same pass
+    rows = [np.ascontiguousarray(p[:, ::-1].T, dtype=TYPES[precision]) for p in planes]
+    channels = dict(zip("RGBA", rows, strict=False))
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     tmp = temporary(path)
     try:
