@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, buoyancy, dispersion
+from ocean_gerstner.core import FFTOcean, OceanParams, WaveSet, buoyancy, dispersion, query
 
 AMPLITUDE, LENGTH, DIRECTION = 0.5, 20.0, 0.3
 K = 2 * math.pi / LENGTH
@@ -57,6 +57,60 @@ def test_small_float_follows_the_analytic_surface():
     assert heave_err <= 0.01 * AMPLITUDE
     assert math.degrees(pitch_err) <= 1.0
     assert math.degrees(tilt_err) <= 1.0
+
+
+def _plane(surface, points, t, turn):
+    """(heave, pitch, roll) of the least-squares plane through the exact heights at world
+    `points` (P, 2) around their mean, for a hull whose forward and port axes are turn's rows."""
+    design = np.column_stack([np.ones(len(points)), points - points.mean(axis=0)])
+    a, gx, gy = np.linalg.lstsq(design, query.heights(surface, points, t), rcond=None)[0]
+    forward, port = turn @ [gx, gy]
+    return np.array([a, math.atan(forward), math.atan(port)])
+
+
+@pytest.mark.parametrize("choppiness", [1.0, 1.5])
+def test_the_band_limited_sea_floats_a_hull_like_its_footprint_averages_the_exact_one(
+    choppiness,
+):
+    """An 8 × 2.4 m hull on a 10 m/s JONSWAP sea (Hs ≈ 1.6 m), posed from the sea without its
+    waves under 4 m, against the least-squares plane of the exact surface over its whole
+    footprint (a 25 × 9 grid): RMS over random places, headings and times no larger than that
+    of the exact surface's own 5-point plane (+ 3 %: the 5 points, not the cut, make the
+    difference), and within 6 cm in heave, 0.7° in pitch and 1.6° in roll; the cut itself moves
+    the 5-point pose by < 2 cm, 0.3° and 0.8° RMS."""
+    ocean = FFTOcean(OceanParams(
+        spectrum="jonswap", wind_speed=10.0, fetch=1e5, choppiness=choppiness, resolution=128,
+        tile_size=100.0, seed=4,
+    ))  # fmt: skip
+    exact = query.as_surface(ocean)
+    hull = buoyancy.Hull.box(8.0, 2.4)
+    assert 2 * math.pi / np.hypot(*ocean.modes[0:2]).max() < 2.0  # waves to 1.6 m are cut
+    u, v = np.meshgrid(np.linspace(-4, 4, 25), np.linspace(-1.2, 1.2, 9), indexing="ij")
+    footprint = np.column_stack([u.ravel(), v.ravel()])
+    rng = np.random.default_rng(5)
+    band, five = [], []  # (heave, pitch, roll) − the footprint's plane
+    for _ in range(60):
+        xy, yaw, t = rng.uniform(0, 100, 2), rng.uniform(0, 2 * math.pi), rng.uniform(0, 60)
+        turn = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+        reference = _plane(exact, xy + footprint @ turn, t, turn)
+        pose = buoyancy.float_pose(ocean, hull, t, xy, yaw)
+        band.append([pose.heave, pose.pitch, pose.roll] - reference)
+        five.append(_plane(exact, xy + hull.points @ turn, t, turn) - reference)
+    rms = {
+        "band-limited pose − footprint": band,
+        "exact 5 points − footprint": five,
+        "band-limited pose − exact 5 points": np.subtract(band, five),
+    }
+    rms = {name: np.sqrt(np.mean(np.square(e), axis=0)) for name, e in rms.items()}
+    for name, (heave, pitch, roll) in rms.items():
+        print(
+            f"choppiness {choppiness}, {name}: RMS heave {heave * 100:.2f} cm, "
+            f"pitch {math.degrees(pitch):.3f}°, roll {math.degrees(roll):.3f}°"
+        )
+    band, five, cut = rms.values()
+    assert np.all(band <= 1.03 * five)
+    assert band[0] < 0.06 and np.all(np.degrees(band[1:]) < [0.7, 1.6])
+    assert cut[0] < 0.02 and np.all(np.degrees(cut[1:]) < [0.3, 0.8])
 
 
 def test_an_off_centre_footprint_still_floats_the_origin():

@@ -13,13 +13,14 @@ CHOPPY = OceanParams(
 )
 
 
-def _fft_forward(ocean, t):
+def _fft_forward(ocean, t, k_max=math.inf):
     """D(x0) (K, 3) at arbitrary rest points, summed mode by mode from the ocean's public half
-    spectrum h̃(k, t): Re Σ w·m·h̃·e^{ik·x0}, w = 2 off the ky = 0 column (the mirror modes)."""
+    spectrum h̃(k, t): Re Σ w·m·h̃·e^{ik·x0}, w = 2 off the ky = 0 column (the mirror modes);
+    only the modes of |k| ≤ k_max."""
     kx, ky, *_ = ocean.modes
     ht = ocean.spectrum(t)
-    w = np.where(ky > 0, 2.0, 1.0)
     k = np.hypot(kx, ky)
+    w = np.where(ky > 0, 2.0, 1.0) * (k <= k_max)
     lam = ocean.params.choppiness
     inv = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0)
     coef = np.stack([w * lam * 1j * kx * inv * ht, w * lam * 1j * ky * inv * ht, w * ht], -1)
@@ -203,6 +204,54 @@ def test_summed_surfaces_add():
     summed = query.query(query.SurfaceSum(parts), pts, 2.0)
     np.testing.assert_allclose(summed.height, whole.height, atol=1e-9)
     np.testing.assert_allclose(summed.velocity, whole.velocity, atol=1e-9)
+
+
+@pytest.mark.parametrize("wavelength", [4.0, 13.0])
+def test_a_band_limited_fft_surface_is_the_sum_of_its_long_waves(wavelength):
+    """Against the mode-by-mode sum of only the modes with |k| ≤ 2π/wavelength: displacement,
+    and its derivatives by central differences of that sum."""
+    ocean = FFTOcean(CHOPPY)
+    k_max = 2 * math.pi / wavelength
+    band = query.band_limited(ocean, k_max)
+    assert band is query.band_limited(ocean, k_max)  # kept for the next frame
+    assert query.band_limited(ocean, 10.0) is query.as_surface(ocean)  # above the shortest wave
+    forward = _fft_forward(ocean, 3.0, k_max)
+    pts = np.random.default_rng(8).uniform(-300, 300, (40, 2))
+    d, jac = band.displacement_and_jacobian(pts, 3.0)
+    np.testing.assert_allclose(d, forward(pts), atol=1e-10)
+    h = 1e-4
+    for j, e in enumerate(np.eye(2) * h):
+        slope = (forward(pts + e) - forward(pts - e)) / (2 * h)
+        np.testing.assert_allclose(jac[:, :, j], slope, atol=1e-6)
+    # the cut is real: the full sea differs by the short waves' centimetres
+    full = query.as_surface(ocean).displacement_and_jacobian(pts, 3.0)[0]
+    assert np.abs(full[:, 2] - d[:, 2]).max() > 1e-3
+
+
+def test_a_band_limited_wave_set_keeps_its_long_waves():
+    w = WaveSet.from_spectrum(CHOPPY, count=16, steepness=0.8)
+    lengths = 2 * math.pi / np.hypot(*w.wavevector.T)
+    cut = float(np.median(lengths))
+    keep = lengths >= cut
+    long = WaveSet(w.amplitude[keep], w.wavevector[keep], w.omega[keep], w.phase[keep],
+                   w.steepness[keep])  # fmt: skip
+    pts = np.random.default_rng(9).uniform(-40, 40, (30, 2))
+    band = query.band_limited(w, 2 * math.pi / cut)
+    np.testing.assert_allclose(
+        query.heights(band, pts, 1.5), query.heights(long, pts, 1.5), atol=1e-9
+    )
+    assert query.band_limited(w, 2 * math.pi / lengths.min()) is query.as_surface(w)
+    summed = query.band_limited(query.SurfaceSum([w, w]), 2 * math.pi / cut)
+    np.testing.assert_allclose(
+        query.heights(summed, pts, 1.5), query.heights(query.SurfaceSum([long, long]), pts, 1.5),
+        atol=1e-9,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("k_max", [0.0, -1.0, math.nan])
+def test_a_band_limit_must_be_positive(k_max):
+    with pytest.raises(ValueError, match="^k_max = "):
+        query.band_limited(FFTOcean(OceanParams(resolution=16)), k_max)
 
 
 def test_calm_sea_is_flat_and_still():

@@ -6,6 +6,7 @@ then a height field over the world's xy plane, and a world point's sea is the oc
 at its local xy, mapped back. `ocean_gerstner.sample` is the public entry (api.py).
 """
 
+import copy
 import dataclasses
 
 import bpy
@@ -60,6 +61,15 @@ class WorldSurface:
         self._a_inv = np.linalg.inv(lin[:2, :2])
         self._b = m[:2, 3]
         self.base = float(m[2, 3])
+
+    def band_limited(self, k_max):
+        """This surface without its waves of world |k| > k_max (core.query.band_limited). A
+        local wave vector k is Aᵀ⁻¹·k in the world: the local cut σ_max(A)·k_max keeps them all."""
+        band = copy.copy(self)
+        band.surface = query.band_limited(
+            self.surface, k_max * np.linalg.norm(self.linear[:2, :2], 2)
+        )
+        return band
 
     def local(self, points_xy):
         """Local xy (M, 2) of world xy (M, 2)."""

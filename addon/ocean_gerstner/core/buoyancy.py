@@ -8,6 +8,15 @@ a least-squares plane z = a + b·(x − x_c) + c·(y − y_c) through them gives
 tilt (the plane's normal). Nothing is integrated from frame to frame, so a frame's pose never
 depends on which frames were evaluated before.
 
+The sea a hull samples is band-limited (`query.band_limited`): waves shorter than half the
+footprint's longer side (`Hull.length` / CUT_PER_LENGTH) are left out. They cancel over the hull
+(a footprint's mean of a wave of length L/2 along it is zero), yet on an FFT tile they are most of
+the modes: an 8 m hull on a 256² tile of 200 m sums an eighth of them. Measured on a 10 m/s JONSWAP
+sea (tests/core/test_buoyancy.py), the band-limited pose is no further from the least-squares
+plane of the exact surface over the whole footprint than the exact surface's 5-point pose is
+(the 5 points, not the cut, make that difference: 4 cm RMS in heave), and differs from that
+5-point pose by ~1 cm RMS in heave, 0.2° in pitch and 0.6° in roll of a 2.4 m beam.
+
 The optional response is a critically damped second-order low-pass of the plane, h(s) =
 (s/τ²)·e^{−s/τ} (transfer 1/(1 + iωτ)²: no overshoot, amplitude 1/(1 + ω²τ²), lag ≈ 2τ for slow
 waves), evaluated as a convolution over the window s ∈ [0, 8τ] behind t, sampled at cell midpoints
@@ -24,6 +33,7 @@ from . import checks, query
 
 MAX_SIZE = 1e4  # metres: footprints and drafts beyond this are typos, not boats
 MAX_RESPONSE_TIME = 60.0  # seconds
+CUT_PER_LENGTH = 2.0  # the shortest wave a hull samples: its footprint's longer side / this
 RESPONSE_WINDOW = 8.0  # response times covered by the convolution (h's tail beyond: 0.3 %)
 
 
@@ -68,6 +78,11 @@ class Hull:
         pts.flags.writeable = False
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "draft", _check_number("draft", self.draft, -MAX_SIZE, MAX_SIZE))
+
+    @property
+    def length(self):
+        """The longer side (m) of the points' bounding box in the local frame."""
+        return float(np.ptp(self.points, axis=0).max())
 
     @classmethod
     def box(cls, length, width, draft=0.0, centre=(0.0, 0.0)):
@@ -146,10 +161,13 @@ def float_pose(
     dict the caller keeps for one object, path, hull and sea, emptied when any changes) then
     memoises the plane fitted at n·time_step by n. Frames of an animation share their past
     planes that way (a response of cells whole frames wide, time_step half a frame: playback
-    fits one new plane per frame), and a plane is still a function of n alone."""
-    surface = query.as_surface(model)
+    fits one new plane per frame), and a plane is still a function of n alone.
+
+    The heights come from the sea without its waves shorter than hull.length / CUT_PER_LENGTH
+    (the module says why)."""
     if not isinstance(hull, Hull):
         raise ValueError(f"hull = {hull!r} must be a Hull (e.g. Hull.box(length, width))")
+    surface = query.band_limited(model, 2.0 * math.pi * CUT_PER_LENGTH / hull.length)
     t = checks.time(t)
     tau = _check_number("response_time", response_time, 0.0, MAX_RESPONSE_TIME, unit="s")
     if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):

@@ -20,6 +20,7 @@ query returns the one Newton reaches from its start and reports J so a caller ca
 """
 
 import dataclasses
+import math
 import weakref
 from typing import Protocol, runtime_checkable
 
@@ -35,6 +36,7 @@ MAX_ITERATIONS = 30
 _CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves) temporaries
 _FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
 DEFAULT_MEMORY_BUDGET = 2**30  # bytes an FFTSurface may hold
+_BANDS_KEPT = 4  # band-limited copies kept per surface (one per footprint size in use)
 
 
 @runtime_checkable
@@ -76,6 +78,17 @@ class WaveSetSurface:
         )
         self._vel_cos = np.stack([qa * khat[:, 0] * w, qa * khat[:, 1] * w], axis=1)
         self._vel_sin = (a * w)[:, None]
+
+    def band_limited(self, k_max):
+        """This surface without the waves of |k| > k_max (rad/m): see `band_limited`."""
+        w = self.waves
+        keep = np.hypot(w.wavevector[:, 0], w.wavevector[:, 1]) <= k_max
+        if keep.all():
+            return self
+        cut = WaveSet(
+            w.amplitude[keep], w.wavevector[keep], w.omega[keep], w.phase[keep], w.steepness[keep]
+        )
+        return WaveSetSurface(cut)
 
     def _angles(self, pts, t):
         offset = phase.wrapped(self.waves.phase - self.waves.omega * t)
@@ -120,24 +133,32 @@ class FFTSurface:
     about one FFT frame of the tile; for thousands of points the grid is cheaper, at the error
     above."""
 
-    def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET):
+    def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET, k_max=math.inf):
         n, half = ocean.resolution, ocean.resolution // 2
-        need = 16 * n * half * (8 + 8 + 3 + 4)  # multipliers, cached coefficients, tables
+        dk = 2.0 * np.pi / ocean.tile_size
+        if not k_max > 0:
+            raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
+        # Band-limited: only the lattice's rows and columns that reach |k| ≤ k_max are summed
+        # (the separable sum needs a rectangle; the modes beyond k_max inside it are zeroed).
+        mx = np.fft.fftfreq(n, 1.0 / n)  # row m holds kx = mx[m]·dk
+        rows = np.flatnonzero(np.abs(mx) * dk <= k_max)
+        if math.isfinite(k_max):  # (the ky = N/2 column is the Nyquist one: all zero)
+            half = min(half, int(k_max / dk) + 1)
+        need = 16 * len(rows) * half * (8 + 8 + 3 + 4)  # multipliers, cached coefficients, tables
         if need > memory_budget:
             raise ValueError(
                 f"resolution = {n} needs about {need / 2**30:.1f} GiB for exact queries, over the "
                 f"budget of {memory_budget / 2**30:.1f} GiB: query an FFTOcean of lower resolution "
                 "with the same seed (it holds the same waves, less the shortest)"
             )
-        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
-        cols = slice(0, half)  # the ky = N/2 column is the Nyquist one: all zero
-        kx, ky, omega = kx[:, cols], ky[:, cols], omega[:, cols]
+        kx, ky, h0, h0_mirror_conj, omega = (a[rows, :half] for a in ocean.modes)
         weight = np.full((1, half), 2.0)
         weight[0, 0] = 1.0
-        self._a = weight * (h0 + h0_mirror_conj)[:, cols]
-        self._b = weight * (-1j * (h0 - h0_mirror_conj))[:, cols]
-        self._omega = omega
         k = np.hypot(kx, ky)
+        weight = weight * (k <= k_max)
+        self._a = weight * (h0 + h0_mirror_conj)
+        self._b = weight * (-1j * (h0 - h0_mirror_conj))
+        self._omega = omega
         safe = np.where(k > 0, k, 1.0)
         lam = ocean.params.choppiness
         ux, uy = 1j * kx / safe * (k > 0), 1j * ky / safe * (k > 0)
@@ -150,12 +171,23 @@ class FFTSurface:
         )
         self._jac_multipliers = np.ascontiguousarray(jac.transpose(2, 0, 1))
         self._vel_multipliers = np.ascontiguousarray(self._jac_multipliers[:, :3])
-        self._mx = np.fft.fftfreq(n, 1.0 / n)  # row m holds kx = mx[m]·dk
-        self._my = np.arange(half, dtype=np.float64)
-        self._dk = 2.0 * np.pi / ocean.tile_size
+        self._mx, self._my, self._dk = mx[rows], np.arange(half, dtype=np.float64), dk
         self.period = ocean.tile_size
         self.ocean = ocean
+        self._k_top = float(k[weight > 0].max(initial=0.0))  # the shortest wave summed
         self._cached = {}  # (kind, t) -> coefficients: a solve evaluates one t several times
+        self._bands = {}  # k_max -> band-limited copy
+
+    def band_limited(self, k_max):
+        """This surface without the waves of |k| > k_max (rad/m): see `band_limited`."""
+        if k_max >= self._k_top:
+            return self
+        band = self._bands.get(k_max)
+        if band is None:
+            if len(self._bands) >= _BANDS_KEPT:
+                self._bands.pop(next(iter(self._bands)))
+            band = self._bands[k_max] = FFTSurface(self.ocean, k_max=k_max)
+        return band
 
     def _coefficients(self, t, kind):
         """[ky, field·kx] matrix of multiplier × h̃(k, t) ("jac") or × ∂h̃/∂t ("vel")."""
@@ -216,6 +248,9 @@ class SurfaceSum:
         periods = {s.period for s in self.surfaces}
         self.period = periods.pop() if len(periods) == 1 else None
 
+    def band_limited(self, k_max):
+        return SurfaceSum([band_limited(s, k_max) for s in self.surfaces])
+
     def displacement_and_jacobian(self, points_xy, t):
         parts = [s.displacement_and_jacobian(points_xy, t) for s in self.surfaces]
         return sum(p[0] for p in parts), sum(p[1] for p in parts)
@@ -246,6 +281,18 @@ def as_surface(model):
         f"model = {type(model).__name__} is not a Surface (displacement_and_jacobian, velocity, "
         f"period) and has no adapter; adapters exist for {', '.join(c.__name__ for c in ADAPTERS)}"
     )
+
+
+def band_limited(model, k_max):
+    """`model`'s surface without its waves shorter than 2π/k_max (|k| > k_max, rad/m), for
+    what averages the sea over a footprint (a floating hull): waves much shorter than it
+    cancel there, and the shortest are most of an FFT tile's modes. Surfaces that cannot
+    drop waves (a `band_limited(k_max)` method) are returned whole."""
+    surface = as_surface(model)
+    if not k_max > 0:
+        raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
+    cut = getattr(surface, "band_limited", None)
+    return surface if cut is None else cut(float(k_max))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
