@@ -111,17 +111,49 @@ def _times(m, v):
     return np.einsum("ij,...j->...i", m, v)
 
 
+_grid_memo = [None, None]  # [the rest array last seen, its grid axes or None]
+
+
+def _grid_axes(rest):
+    """(x (n,), y (n,)) float64 axes if `rest` (M, 3) is an n × n grid in the mesh's order
+    (vertex i·n + j at (x_i, y_j), both increasing), else None. Remembered for the array the
+    updater keeps between frames, so a wake's region is two index ranges, found by bisection."""
+    if _grid_memo[0] is rest:
+        return _grid_memo[1]
+    n = math.isqrt(len(rest))
+    axes = None
+    if n >= 2 and n * n == len(rest):
+        g = rest[:, :2].reshape(n, n, 2)
+        x, y = g[:, 0, 0], g[0, :, 1]
+        if (
+            np.all(np.diff(x) > 0)
+            and np.all(np.diff(y) > 0)
+            and np.array_equal(g[..., 0], np.broadcast_to(x[:, None], (n, n)))
+            and np.array_equal(g[..., 1], np.broadcast_to(y[None, :], (n, n)))
+        ):
+            axes = x.astype(np.float64), y.astype(np.float64)
+    _grid_memo[:] = rest, axes
+    return axes
+
+
 def add(wakes, matrix, t, rest, positions, normals, foam):
     """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
-    rest points inside each wake's bounds are evaluated."""
+    rest points inside each wake's bounds are evaluated and touched: on the mesh's grid a block
+    of rows and columns (views, no gather), else the points selected one by one."""
     lin = matrix[:3, :3]
     a, b = lin[:2, :2], matrix[:2, 3]
     # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
     # need no product per vertex (they were a third of a steady wake's frame).
     plain = np.array_equal(lin, np.eye(3))
     lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
-    xy = rest[:, :2]
+    axes = _grid_axes(rest)
+    if axes is None:
+        grid = rest, positions, normals  # indexed by an index array
+    else:
+        n = len(axes[0])
+        grid = rest.reshape(n, n, 3), positions.reshape(n, n, 3), normals.reshape(n, n, 3)
+    rest_v, pos_v, normals_v = grid
     foam_out = None
     for built in wakes:
         box = built.bounds(t)
@@ -130,28 +162,47 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
         local = corners - b if plain else _times(a_inv, corners - b)
         lo, hi = local.min(axis=0), local.max(axis=0)
-        inside = np.flatnonzero(
-            (xy[:, 0] >= lo[0]) & (xy[:, 0] <= hi[0]) & (xy[:, 1] >= lo[1]) & (xy[:, 1] <= hi[1])
-        )
-        if not inside.size:
-            continue
+        if axes is None:
+            xy = rest[:, :2]
+            inside = np.flatnonzero(
+                (xy[:, 0] >= lo[0])
+                & (xy[:, 0] <= hi[0])
+                & (xy[:, 1] >= lo[1])
+                & (xy[:, 1] <= hi[1])
+            )
+            if not inside.size:
+                continue
+        else:
+            (i0, j0), (i1, j1) = (
+                [
+                    np.searchsorted(axis, bound, side)
+                    for axis, bound in zip(axes, bounds, strict=True)
+                ]
+                for bounds, side in ((lo, "left"), (hi, "right"))
+            )
+            if i1 <= i0 or j1 <= j0:
+                continue
+            inside = slice(i0, i1), slice(j0, j1)
+        xy = rest_v[inside][..., :2].reshape(-1, 2)
+        shape = rest_v[inside].shape[:-1]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate((xy[inside] if plain else _times(a, xy[inside])) + b, t, fields)
+        f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
         shift, grad = f["displacement"], f["gradient"]
         if not plain:
             shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
-        positions[inside] += shift.astype(np.float32)
+        pos_v[inside] += shift.astype(np.float32).reshape(*shape, 3)
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        slope = grad.astype(np.float32)
-        n = normals[inside]
-        n[:, :2] -= n[:, 2:] * slope
-        n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-        normals[inside] = n
+        slope = grad.astype(np.float32).reshape(*shape, 2)
+        nv = normals_v[inside]
+        nv[..., :2] -= nv[..., 2:] * slope
+        nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
+        normals_v[inside] = nv
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()
-            foam_out[inside] = np.maximum(foam_out[inside], f["foam"])
+            foam_v = foam_out if axes is None else foam_out.reshape(n, n)
+            foam_v[inside] = np.maximum(foam_v[inside], f["foam"].reshape(shape))
     return foam if foam_out is None else foam_out
 
 

@@ -208,11 +208,18 @@ class KelvinWake:
         self._speed_step = self._steady_tol / self.history
         self._table_spacing = wake_steady.shortest_wave(b) / wake_steady.NODES_PER_WAVE
         self._tables = OrderedDict()
+        self._emitted = (None, None)  # (t, its emissions)
 
     def _emissions(self, t):
         """Ages with a source on the path at t − age: their indices into `ages`, time weights
         (trapezoid × history fade × the path's smooth start and end), source positions (E, 2)
-        and speeds (E,)."""
+        and speeds (E,). Those of the last t asked, kept (a frame asks `bounds`, then
+        `evaluate`); read-only."""
+        if self._emitted[0] != t:
+            self._emitted = t, self._emit(t)
+        return self._emitted[1]
+
+    def _emit(self, t):
         tau = t - self.ages
         live = np.flatnonzero((tau > self.times[0]) & (tau < self.times[-1]))
         tau = tau[live]
@@ -221,7 +228,10 @@ class KelvinWake:
         weights *= 1.0 - _smooth_fade((self.times[-1] - tau) / self._ramp)
         pos = np.stack([np.interp(tau, self.times, self.positions[:, i]) for i in (0, 1)], 1)
         segment = np.searchsorted(self.times, tau, side="right") - 1
-        return live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
+        out = live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
+        for a in out:
+            a.flags.writeable = False
+        return out
 
     def emission_count(self, t):
         """How many emissions a frame at time t sums (its cost is this × the points in reach)."""
