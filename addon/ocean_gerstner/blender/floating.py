@@ -9,6 +9,7 @@ the object's own (world = R_delta·R_own), so R_delta is the tilt the water give
 R_delta = pose.matrix·Rz(heading)ᵀ.
 """
 
+import functools
 from typing import NamedTuple
 
 import bpy
@@ -152,8 +153,12 @@ def floaters(scene):
 
 
 def hull_of(settings):
-    length, width = settings.hull_size
-    return buoyancy.Hull.box(length, width, settings.draft, tuple(settings.hull_centre))
+    return _hull(*settings.hull_size, settings.draft, tuple(settings.hull_centre))
+
+
+@functools.lru_cache(maxsize=64)  # a frame's hull is the last one's: checked once
+def _hull(length, width, draft, centre):
+    return buoyancy.Hull.box(length, width, draft, centre)
 
 
 def footprint(obj):
@@ -314,6 +319,7 @@ def on_frame_change(scene, depsgraph=None):
 def on_load_post(*_args):
     # session_uids are new; a file may hold floaters whose ocean is gone: they stop, saying why.
     _plane_caches.clear()
+    surface.forget()
     for scene in bpy.data.scenes:
         update_scene(scene)
 
@@ -489,6 +495,7 @@ def register():
 
 def unregister():
     _plane_caches.clear()
+    surface.forget()
     bpy.types.VIEW3D_MT_object.remove(menu_float)
     del bpy.types.Object.ocean_float
     bpy.utils.unregister_class(FloatSettings)

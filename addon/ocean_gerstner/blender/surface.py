@@ -23,6 +23,7 @@ from .oceans import is_ocean
 SURFACE_PROVIDERS = []
 
 _UPRIGHT_TOLERANCE = 1e-6  # |z-coupling| of the object's 3×3 matrix relative to its scale
+_WORLDS_KEPT = 2  # each holds its engine's surface (an FFT tile's: ~12 MB at 256²)
 
 
 def local_surface(obj, render=None):
@@ -61,14 +62,20 @@ class WorldSurface:
         self._a_inv = np.linalg.inv(lin[:2, :2])
         self._b = m[:2, 3]
         self.base = float(m[2, 3])
+        self._bands = {}
 
     def band_limited(self, k_max):
-        """This surface without its waves of world |k| > k_max (core.query.band_limited). A
-        local wave vector k is Aᵀ⁻¹·k in the world: the local cut σ_max(A)·k_max keeps them all."""
-        band = copy.copy(self)
-        band.surface = query.band_limited(
-            self.surface, k_max * np.linalg.norm(self.linear[:2, :2], 2)
-        )
+        """This surface without its waves of world |k| > k_max (core.query.band_limited), kept
+        for the next frame. A local wave vector k is Aᵀ⁻¹·k in the world: the local cut
+        σ_max(A)·k_max keeps them all."""
+        band = self._bands.get(k_max)
+        if band is None:
+            band = copy.copy(self)
+            band.surface = query.band_limited(
+                self.surface, k_max * np.linalg.norm(self.linear[:2, :2], 2)
+            )
+            band._bands = {}
+            self._bands = {k_max: band}  # one footprint at a time per ocean and floater
         return band
 
     def local(self, points_xy):
@@ -87,13 +94,30 @@ class WorldSurface:
         return (v @ self.linear.T) * self.speed  # per scene second
 
 
+_worlds = {}  # (local surface, transform, clock) -> its WorldSurface, the last few kept
+
+
 def world_surface(obj, scene, render=None):
-    """WorldSurface of ocean `obj` in `scene`, in scene seconds (frame / fps)."""
+    """WorldSurface of ocean `obj` in `scene`, in scene seconds (frame / fps); the same object
+    while the ocean's surface, transform and clock stay (frames reuse what it keeps)."""
     s = obj.ocean_gerstner
     # ocean_time(frame) = frame/fps·speed + offset: linear in the scene time frame/fps.
     offset = translate.ocean_time(0.0, 1.0, s)
     speed = translate.ocean_time(1.0, 1.0, s) - offset
-    return WorldSurface(local_surface(obj, render), obj.matrix_world, speed, offset)
+    local = local_surface(obj, render)
+    matrix = np.array(obj.matrix_world)
+    key = (id(local), matrix.tobytes(), speed, offset)
+    world = _worlds.get(key)
+    if world is None or world.surface is not local:
+        if len(_worlds) >= _WORLDS_KEPT:
+            _worlds.pop(next(iter(_worlds)))
+        world = _worlds[key] = WorldSurface(local, matrix, speed, offset)
+    return world
+
+
+def forget():
+    """Drop the kept WorldSurfaces (after a file load, at unregister)."""
+    _worlds.clear()
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

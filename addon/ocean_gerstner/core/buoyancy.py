@@ -34,6 +34,7 @@ from . import checks, query
 MAX_SIZE = 1e4  # metres: footprints and drafts beyond this are typos, not boats
 MAX_RESPONSE_TIME = 60.0  # seconds
 CUT_PER_LENGTH = 2.0  # the shortest wave a hull samples: its footprint's longer side / this
+HEIGHT_TOLERANCE = 1e-4  # m of the rest-point solve: heights err by < slope × 0.1 mm
 RESPONSE_WINDOW = 8.0  # response times covered by the convolution (h's tail beyond: 0.3 %)
 
 
@@ -188,7 +189,9 @@ def float_pose(
             offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
             design = np.column_stack([np.ones(len(offsets)), offsets])
             # Least-squares plane z = a + gx·dx + gy·dy around the origin, from the P heights.
-            plane = np.linalg.pinv(design) @ query.heights(surface, xy + offsets, when)
+            plane = np.linalg.pinv(design) @ query.heights(
+                surface, xy + offsets, when, HEIGHT_TOLERANCE
+            )
             if plane_cache is not None:
                 plane_cache[key] = plane
         planes.append(plane)
