@@ -60,6 +60,8 @@ class Hull:
 
     points: np.ndarray
     draft: float = 0.0
+    # (3, P): heights at the points → the least-squares plane (a, gx, gy) in the local frame
+    fit: np.ndarray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self):
         pts = np.asarray(self.points, dtype=np.float64)
@@ -78,6 +80,9 @@ class Hull:
             )
         pts.flags.writeable = False
         object.__setattr__(self, "points", pts)
+        fit = np.linalg.pinv(np.column_stack([np.ones(len(pts)), pts]))
+        fit.flags.writeable = False
+        object.__setattr__(self, "fit", fit)
         object.__setattr__(self, "draft", _check_number("draft", self.draft, -MAX_SIZE, MAX_SIZE))
 
     @property
@@ -186,12 +191,13 @@ def float_pose(
         if plane is None:
             xy, yaw = _where(position, heading, when)
             c, s = math.cos(yaw), math.sin(yaw)
-            offsets = hull.points @ np.array([[c, s], [-s, c]])  # local → world directions
-            design = np.column_stack([np.ones(len(offsets)), offsets])
-            # Least-squares plane z = a + gx·dx + gy·dy around the origin, from the P heights.
-            plane = np.linalg.pinv(design) @ query.heights(
-                surface, xy + offsets, when, HEIGHT_TOLERANCE
-            )
+            turn = np.array([[c, s], [-s, c]])
+            offsets = hull.points @ turn  # local → world directions
+            # Least-squares plane z = a + g·offset around the origin, from the P heights: fitted
+            # in the hull's frame (the fit is the hull's, rotations leave least squares alone),
+            # its local gradient turned to the world's.
+            a, *local = hull.fit @ query.heights(surface, xy + offsets, when, HEIGHT_TOLERANCE)
+            plane = np.array([a, *(turn.T @ local)])
             if plane_cache is not None:
                 plane_cache[key] = plane
         planes.append(plane)
