@@ -178,3 +178,30 @@ def test_a_turned_and_moved_ocean_gets_the_same_wake_in_its_own_axes():
     np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=1e-5)
     np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=1e-5)
     np.testing.assert_allclose(foam_t, foam_w, atol=1e-5)
+
+
+def test_on_the_mesh_grid_the_wake_block_is_the_masked_points():
+    # The mesh's grid takes the block of rows and columns inside the bounds (views); the same
+    # points shuffled are no grid and go through the mask: the same sea, point for point.
+    from ocean_gerstner.blender import mesh, wakes
+    from ocean_gerstner.core import wake
+
+    times = np.arange(0.0, 40.0, 1 / 24)
+    w = wake.KelvinWake(times, np.stack([SPEED * times, 0 * times], 1), radius=1.2, history=8.0)
+    t, n = 25.0, 97
+    rest = np.zeros((n * n, 3), np.float32)
+    rest[:, :2] = mesh.rest_xy(160.0, n) + [SPEED * t, 0.0]
+    shuffle = np.random.default_rng(3).permutation(n * n)
+    out = []
+    for order in (np.arange(n * n), shuffle):
+        pts = rest[order]
+        pos = pts.copy()
+        normals = np.tile(np.array([0, 0, 1], np.float32), (len(pts), 1))
+        foam = wakes.add([w], np.eye(4), t, pts, pos, normals, np.zeros(len(pts), np.float32))
+        undo = np.argsort(order)
+        out.append((pos[undo], normals[undo], foam[undo]))
+    assert wakes._grid_axes(rest) is not None and wakes._grid_axes(rest[shuffle]) is None
+    touched = np.any(out[0][0] != rest, axis=1)
+    assert 0.05 < touched.mean() < 0.9  # a block, not the whole sea
+    for grid, masked in zip(*out, strict=True):
+        np.testing.assert_allclose(grid, masked, atol=1e-6)
