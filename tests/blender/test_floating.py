@@ -180,3 +180,25 @@ def test_a_deleted_ocean_stops_the_float_with_its_reason_also_after_reload(scene
     boat = bpy.data.objects[name]
     assert "deleted" in boat.ocean_float.last_error  # the panel shows it after the load
     assert tuple(boat.delta_location) == (0, 0, 0)
+
+
+def test_the_band_limit_is_in_world_wavelengths_on_a_scaled_ocean():
+    # An ocean scaled 2× holds local waves of 3 m and 12 m as world waves of 6 m and 24 m: a
+    # world cut at 10 m keeps the long one only, whatever the local units.
+    from ocean_gerstner.blender import surface
+    from ocean_gerstner.core import WaveSet, dispersion, query
+
+    k = 2 * math.pi / np.array([3.0, 12.0])
+    waves = WaveSet([0.1, 0.5], np.column_stack([k, 0 * k]), np.sqrt(dispersion.GRAVITY * k),
+                    [0.2, 1.0], [0.0, 0.0])  # fmt: skip
+    long = WaveSet([0.5], [[k[1], 0.0]], [math.sqrt(dispersion.GRAVITY * k[1])], [1.0], [0.0])
+    matrix = np.diag([2.0, 2.0, 2.0, 1.0])
+    world = surface.WorldSurface(query.as_surface(waves), matrix, 1.0, 0.0)
+    band = world.band_limited(2 * math.pi / 10.0)
+    assert band is world.band_limited(2 * math.pi / 10.0)
+    want = surface.WorldSurface(query.as_surface(long), matrix, 1.0, 0.0)
+    pts = np.random.default_rng(2).uniform(-30, 30, (20, 2))
+    np.testing.assert_allclose(query.heights(band, pts, 3.0), query.heights(want, pts, 3.0),
+                               atol=1e-9)  # fmt: skip
+    full = query.heights(world, pts, 3.0)
+    assert np.abs(full - query.heights(band, pts, 3.0)).max() > 0.05  # the 6 m wave was there

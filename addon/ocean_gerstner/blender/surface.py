@@ -24,6 +24,7 @@ SURFACE_PROVIDERS = []
 
 _UPRIGHT_TOLERANCE = 1e-6  # |z-coupling| of the object's 3×3 matrix relative to its scale
 _WORLDS_KEPT = 2  # each holds its engine's surface (an FFT tile's: ~12 MB at 256²)
+_BANDS_KEPT = 4  # band-limited copies per WorldSurface (one per hull length afloat)
 
 
 def local_surface(obj, render=None):
@@ -75,7 +76,9 @@ class WorldSurface:
                 self.surface, k_max * np.linalg.norm(self.linear[:2, :2], 2)
             )
             band._bands = {}
-            self._bands = {k_max: band}  # one footprint at a time per ocean and floater
+            if len(self._bands) >= _BANDS_KEPT:
+                self._bands.pop(next(iter(self._bands)))
+            self._bands[k_max] = band
         return band
 
     def local(self, points_xy):

@@ -183,8 +183,8 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             if i1 <= i0 or j1 <= j0:
                 continue
             inside = slice(i0, i1), slice(j0, j1)
-        xy = rest_v[inside][..., :2].reshape(-1, 2)
-        shape = rest_v[inside].shape[:-1]
+        block = rest_v[inside]
+        xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
         f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
         shift, grad = f["displacement"], f["gradient"]

@@ -14,8 +14,8 @@ footprint's longer side (`Hull.length` / CUT_PER_LENGTH) are left out. They canc
 the modes: an 8 m hull on a 256² tile of 200 m sums an eighth of them. Measured on a 10 m/s JONSWAP
 sea (tests/core/test_buoyancy.py), the band-limited pose is no further from the least-squares
 plane of the exact surface over the whole footprint than the exact surface's 5-point pose is
-(the 5 points, not the cut, make that difference: 4 cm RMS in heave), and differs from that
-5-point pose by ~1 cm RMS in heave, 0.2° in pitch and 0.6° in roll of a 2.4 m beam.
+(the 5 points, not the cut, make that difference: 4–5 cm RMS in heave), and differs from that
+5-point pose by ~1 cm RMS in heave, 0.1–0.2° in pitch and 0.5–0.6° in roll of a 2.4 m beam.
 
 The optional response is a critically damped second-order low-pass of the plane, h(s) =
 (s/τ²)·e^{−s/τ} (transfer 1/(1 + iωτ)²: no overshoot, amplitude 1/(1 + ω²τ²), lag ≈ 2τ for slow

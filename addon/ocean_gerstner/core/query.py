@@ -14,7 +14,8 @@ Gerstner set with Σ Q k A = 0.95 is up to 0.95, i.e. hundreds of steps for a mi
 
 Any model plugs in by providing the `Surface` protocol (two methods, exact values at arbitrary
 rest points); `WaveSetSurface` and `FFTSurface` adapt the two models the core has, and
-`SurfaceSum` adds surfaces (e.g. FFT cascades of several tile sizes). Where the surface folds
+`SurfaceSum` adds surfaces (e.g. FFT cascades of several tile sizes); `band_limited` drops a
+surface's short waves for what averages over a footprint (floating hulls). Where the surface folds
 (J = det(I + ∂D_h/∂x0) < 0, choppiness beyond the no-loop limit) several rest points reach p; the
 query returns the one Newton reaches from its start and reports J so a caller can tell.
 """
@@ -131,7 +132,7 @@ class FFTSurface:
     matrix-vector product per field (N = resolution): ~0.3 ms for the 8 fields at N = 256, plus
     ~3 ms per time for the coefficients. A query of a hull's 5 points (4 evaluations) costs
     about one FFT frame of the tile; for thousands of points the grid is cheaper, at the error
-    above."""
+    above. With `k_max` (rad/m) only the modes of |k| ≤ k_max are summed (`band_limited`)."""
 
     def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET, k_max=math.inf):
         n, half = ocean.resolution, ocean.resolution // 2
