@@ -6,6 +6,7 @@ then a height field over the world's xy plane, and a world point's sea is the oc
 at its local xy, mapped back. `ocean_gerstner.sample` is the public entry (api.py).
 """
 
+import copy
 import dataclasses
 
 import bpy
@@ -22,6 +23,8 @@ from .oceans import is_ocean
 SURFACE_PROVIDERS = []
 
 _UPRIGHT_TOLERANCE = 1e-6  # |z-coupling| of the object's 3×3 matrix relative to its scale
+_WORLDS_KEPT = 2  # each holds its engine's surface (an FFT tile's: ~12 MB at 256²)
+_BANDS_KEPT = 4  # band-limited copies per WorldSurface (one per hull length afloat)
 
 
 def local_surface(obj, render=None):
@@ -60,6 +63,23 @@ class WorldSurface:
         self._a_inv = np.linalg.inv(lin[:2, :2])
         self._b = m[:2, 3]
         self.base = float(m[2, 3])
+        self._bands = {}
+
+    def band_limited(self, k_max):
+        """This surface without its waves of world |k| > k_max (core.query.band_limited), kept
+        for the next frame. A local wave vector k is Aᵀ⁻¹·k in the world: the local cut
+        σ_max(A)·k_max keeps them all."""
+        band = self._bands.get(k_max)
+        if band is None:
+            band = copy.copy(self)
+            band.surface = query.band_limited(
+                self.surface, k_max * np.linalg.norm(self.linear[:2, :2], 2)
+            )
+            band._bands = {}
+            if len(self._bands) >= _BANDS_KEPT:
+                self._bands.pop(next(iter(self._bands)))
+            self._bands[k_max] = band
+        return band
 
     def local(self, points_xy):
         """Local xy (M, 2) of world xy (M, 2)."""
@@ -77,13 +97,30 @@ class WorldSurface:
         return (v @ self.linear.T) * self.speed  # per scene second
 
 
+_worlds = {}  # (local surface, transform, clock) -> its WorldSurface, the last few kept
+
+
 def world_surface(obj, scene, render=None):
-    """WorldSurface of ocean `obj` in `scene`, in scene seconds (frame / fps)."""
+    """WorldSurface of ocean `obj` in `scene`, in scene seconds (frame / fps); the same object
+    while the ocean's surface, transform and clock stay (frames reuse what it keeps)."""
     s = obj.ocean_gerstner
     # ocean_time(frame) = frame/fps·speed + offset: linear in the scene time frame/fps.
     offset = translate.ocean_time(0.0, 1.0, s)
     speed = translate.ocean_time(1.0, 1.0, s) - offset
-    return WorldSurface(local_surface(obj, render), obj.matrix_world, speed, offset)
+    local = local_surface(obj, render)
+    matrix = np.array(obj.matrix_world)
+    key = (id(local), matrix.tobytes(), speed, offset)
+    world = _worlds.get(key)
+    if world is None or world.surface is not local:
+        if len(_worlds) >= _WORLDS_KEPT:
+            _worlds.pop(next(iter(_worlds)))
+        world = _worlds[key] = WorldSurface(local, matrix, speed, offset)
+    return world
+
+
+def forget():
+    """Drop the kept WorldSurfaces (after a file load, at unregister)."""
+    _worlds.clear()
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
