@@ -9,15 +9,15 @@ both k and −k) and 2 above it (the conjugate half below is implied).
 import numpy as np
 
 
-def fields(ocean, points_xy, t, chunk=2048):
-    """(displacement (M, 3), unit normal (M, 3), Jacobian (M,)) of `ocean` at (M, 2) points."""
+def sums(ocean, points_xy, t, chunk=2048):
+    """{name: (M,) real Σ m(k)·h̃(k, t)·e^{ik·x}} at (M, 2) points for the eight spectral
+    multipliers m(k) (h, dx, dy, h_x, h_y, dx_x, dy_y, dx_y; the D terms without λ), in float64."""
     kx, ky, h0, h0_mirror_conj, omega = (np.asarray(a) for a in ocean.modes)
     spectrum = h0 * np.exp(-1j * omega * t) + h0_mirror_conj * np.exp(1j * omega * t)
     live = spectrum != 0
     kx, ky, spectrum = kx[live], ky[live], spectrum[live]
     weight = np.where(ky > 0, 2.0, 1.0) * spectrum
     k = np.hypot(kx, ky)
-    lam = ocean.params.choppiness
     multipliers = {
         "h": np.ones_like(kx),
         "dx": 1j * kx / k,
@@ -35,12 +35,19 @@ def fields(ocean, points_xy, t, chunk=2048):
         p = pts[lo : lo + chunk]
         e = np.exp(1j * (p[:, :1] * kx[None, :] + p[:, 1:] * ky[None, :]))
         out[lo : lo + chunk] = (e @ table).real
-    h, dx, dy, hx, hy, dxx, dyy, dxy = out.T
-    jxx, jyy, jxy = 1 + lam * dxx, 1 + lam * dyy, lam * dxy
+    return dict(zip(multipliers, out.T, strict=True))
+
+
+def fields(ocean, points_xy, t, chunk=2048):
+    """(displacement (M, 3), unit normal (M, 3), Jacobian (M,)) of `ocean` at (M, 2) points."""
+    s = sums(ocean, points_xy, t, chunk)
+    lam = ocean.params.choppiness
+    jxx, jyy, jxy = 1 + lam * s["dx_x"], 1 + lam * s["dy_y"], lam * s["dx_y"]
     jac = jxx * jyy - jxy * jxy
+    hx, hy = s["h_x"], s["h_y"]
     normal = np.stack([jxy * hy - hx * jyy, hx * jxy - jxx * hy, jac], axis=1)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    return np.stack([lam * dx, lam * dy, h], axis=1), normal, jac
+    return np.stack([lam * s["dx"], lam * s["dy"], s["h"]], axis=1), normal, jac
 
 
 def grid_points(size, n):

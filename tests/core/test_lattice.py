@@ -53,24 +53,31 @@ def test_the_reference_sums_the_tile_the_fft_makes():
     np.testing.assert_allclose(grid["jacobian"].ravel(), j, atol=1e-12)
 
 
+LATTICE_CASES = [
+    (64, 200.0, 65, 64, 1),  # on the tile's nodes
+    (62, 200.0, 64, 63, 1),  # 63 cells (3²·7), vertices half a node off the tile grid
+    (48, 200.0, 50, 49, 1),  # 49 cells, 7²
+    (36, 200.0, 38, 37, 1),  # a prime number of cells
+    (32, 100.0, 33, 64, 1),  # half a tile, twice the tile's resolution
+    (32, 400.0, 65, 32, 1),  # two tiles: every vertex row repeats one period on
+    (32, 300.0, 65, 128, 3),  # 1.5 tiles, 64 cells: 3 tiles per lattice period
+    (20, 150.0, 40, 52, 1),  # the operator test's mesh: FFT 50 → here 20, 3.85 m cells
+]
+
+
 @pytest.mark.parametrize(
-    ("resolution", "size", "vertices", "lattice_points", "periods"),
-    [
-        (64, 200.0, 65, 64, 1),  # on the tile's nodes
-        (62, 200.0, 64, 63, 1),  # 63 cells (3²·7), vertices half a node off the tile grid
-        (48, 200.0, 50, 49, 1),  # 49 cells, 7²
-        (36, 200.0, 38, 37, 1),  # a prime number of cells
-        (32, 100.0, 33, 64, 1),  # half a tile, twice the tile's resolution
-        (32, 400.0, 65, 32, 1),  # two tiles: every vertex row repeats one period on
-        (32, 300.0, 65, 128, 3),  # 1.5 tiles, 64 cells: 3 tiles per lattice period
-        (20, 150.0, 40, 52, 1),  # the operator test's mesh: FFT 50 → here 20, 3.85 m cells
-    ],
+    ("resolution", "size", "vertices", "lattice_points", "periods", "method"),
+    # Matrix sums where the mesh spans a lattice period (core.matrix_sum), FFTs everywhere.
+    [c + ("fft",) for c in LATTICE_CASES]
+    + [c + ("matrix",) for c in LATTICE_CASES if c[2] >= c[3]],
 )
-def test_vertices_get_the_fourier_sum_exactly(resolution, size, vertices, lattice_points, periods):
+def test_vertices_get_the_fourier_sum_exactly(
+    resolution, size, vertices, lattice_points, periods, method
+):
     p = _sea(resolution)
     ocean = FFTOcean(p)
     points = fourier.grid_points(size, vertices)
-    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points))
+    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points), method=method)
     assert ev.lattice == (lattice_points,) * 2 and ev.periods == (periods,) * 2
     got = ev.evaluate(T, ("displacement", "normal", "jacobian"))
     assert all(v.dtype == np.float32 for v in got.values())
@@ -94,7 +101,7 @@ def test_two_threads_and_no_choppiness_give_the_same_exact_sum(chop):
     p = _sea(128, chop=chop)
     ocean = FFTOcean(p)
     points = fourier.grid_points(200.0, 130)
-    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points))
+    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points), method="fft")
     assert ev._threaded
     got = ev.evaluate(T, ("displacement", "normal", "jacobian"))
     ev._threaded = False
@@ -156,12 +163,13 @@ def test_off_node_meshes_are_far_more_exact_than_sampling_the_tile():
     assert old_err[0] > 1e-3 * hs and old_err[1] > 1e-2  # what the tile sampled gave instead
 
 
-def test_phases_are_wrapped_in_float64_at_a_million_seconds():
+@pytest.mark.parametrize("method", ["fft", "matrix"])
+def test_phases_are_wrapped_in_float64_at_a_million_seconds(method):
     t = 1e6
     p = _sea(48, chop=0.0)
     ocean = FFTOcean(p)
     points = fourier.grid_points(200.0, 50)
-    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points))
+    ev = lattice.GridEvaluator(ocean, lattice.regular_grid(points), method=method)
     got = ev.evaluate(t, ("displacement",))["displacement"][:, 2]
     kx, ky, h0, h0m, omega = ocean.modes
     theta = np.remainder(omega.astype(np.longdouble) * np.longdouble(t), 2 * np.pi)

@@ -14,7 +14,9 @@ Per frame it costs what the tile costs at FFT size p instead of N: the spectrum 
 over two threads on large grids, and the positions, Jacobian and normals assembled in float32
 straight into the mesh's vertex order (no gather). Sizes with only small prime factors are
 fastest; pocketfft transforms any size, a prime one (Bluestein) about four times slower per point.
-The outputs are written into buffers the evaluator keeps and reuses.
+There, and on small lattices, the same sums by matrix products (core.matrix_sum) cost less: a
+cost model (transform_costs) picks the method per mesh. The outputs are written into buffers
+the evaluator keeps and reuses.
 
 Only the way the sums are evaluated differs from FFTOcean: its modes, phases wrapped in float64,
 the same float32 arithmetic for the Jacobian and normals. On the tile's nodes the mesh data are
@@ -27,7 +29,7 @@ import math
 
 import numpy as np
 
-from . import checks, phase
+from . import checks, matrix_sum, phase
 from .fft_ocean import _THREADED_CELLS, _executor, unit_vectors
 
 FIELDS = ("displacement", "normal", "jacobian")
@@ -104,7 +106,9 @@ class GridEvaluator:
     ValueError when no lattice of at most MAX_LATTICE points per axis holds the grid with every
     mode of the tile at its own lattice frequency (then sample the tile instead)."""
 
-    def __init__(self, ocean, grid, memory_budget=None):
+    def __init__(self, ocean, grid, memory_budget=None, method=None):
+        """`method`: "fft" or "matrix" (core.matrix_sum) for the lattice sums; None picks the
+        cheaper by the cost model (transform_costs) among those within the memory budget."""
         self.grid = grid
         self.tile_size = ocean.tile_size
         nx, ny = grid.shape
@@ -126,20 +130,45 @@ class GridEvaluator:
         self.choppiness = chop
         self._pairs = _PAIRS_CHOPPY if chop else _PAIRS_FLAT
         budget = memory_budget if memory_budget is not None else 4 * 2**30
-        need = px * py * (BYTES_PER_POINT + 16 * len(self._pairs))
-        if need > budget:
+        names = [n for pair in self._pairs for n in pair if n is not None]
+        modes_shape = matrix_sum.modes_shape(ocean)
+        costs = transform_costs(self.lattice, grid.shape, modes_shape, names)
+        need = {
+            "fft": px * py * (BYTES_PER_POINT + 16 * len(self._pairs)),
+            "matrix": matrix_sum.memory(self.lattice, modes_shape, names)
+            + 8 * len(names) * px * py,  # its float32 fields, for evaluate() and spectral_fields()
+        }
+        if method is not None and method not in costs:
             raise ValueError(
-                f"a {px}×{py} lattice needs about {need / 2**30:.2f} GiB, over the budget"
+                f"method = {method!r} is not one of {', '.join(costs)} for this grid (matrix "
+                f"sums need one whole lattice period of vertices on each axis)"
             )
-        self._build_tables(ocean, grid, chop)
-        self._threaded = px * py >= _THREADED_CELLS and len(self._pairs) > 1
+        fits = [m for m in costs if need[m] <= budget and m == (method or m)]
+        if not fits:
+            m = method or min(need, key=need.get)
+            raise ValueError(
+                f"a {px}×{py} lattice needs about {need[m] / 2**30:.2f} GiB, over the budget"
+            )
+        self.method = min(fits, key=costs.get)
+        self._matrix = None
+        if self.method == "matrix":
+            self._matrix = matrix_sum.MatrixSum(
+                ocean, self.lattice, self.periods, grid.origin, chop
+            )
+        else:
+            self._build_tables(ocean, grid, chop)
+        # Matrix sums: BLAS threads the products, and its spinning threads would slow a split
+        # assembly (measured: one thread is as fast or faster).
+        self._threaded = (
+            px * py >= _THREADED_CELLS and len(self._pairs) > 1 and self.method == "fft"
+        )
         axes = grid.axes or tuple(
             o + s * np.arange(c)
             for o, s, c in zip(grid.origin, grid.spacing, grid.shape, strict=True)
         )
         self._rest = tuple(np.asarray(a, np.float32) for a in axes)
         self._buffers = {}
-        self._last = None  # (fields buffer, where) of the last evaluate() with a displacement
+        self._last = None  # the spectral fields' views of the last evaluate() with a displacement
         self._plans = {}  # (fields, positions) -> what evaluate() needs for them
 
     # --- per-mesh tables ------------------------------------------------------------------------
@@ -295,25 +324,65 @@ class GridEvaluator:
                 c_hi = min(c + ry, ny)
                 out[:, lo:hi, c:c_hi] = out[:, lo:hi, : c_hi - c]
 
-    def _fields_buffer(self, names, ctype, reuse):
-        """(pair indices, {name: (slot, part)}, (P, nx, ny) complex buffer) for `names`."""
-        pairs = sorted({self._where[n][0] for n in names})
-        slots = {p: i for i, p in enumerate(pairs)}
-        where = {n: (slots[self._where[n][0]], self._where[n][1]) for n in names}
-        key = ("fields", tuple(pairs), ctype)
-        buf = self._buffers.get(key) if reuse else None
-        if buf is None:
-            buf = np.empty((len(pairs),) + self.grid.shape, ctype)
-            if reuse:
-                self._buffers[key] = buf
-        return pairs, where, buf
+    def _fields_buffer(self, names, dtype, reuse):
+        """(work, {name: (nx, ny) view}, buffer) for `names` in float `dtype`. FFT: the pair
+        indices and a (P, nx, ny) complex buffer, a pair's fields its real and imaginary parts;
+        matrix sums: {name: its view over the lattice} and a (F, nx, ny) real buffer."""
+        if self._matrix is not None:
+            names = [n for n in matrix_sum.TERMS if n in names]  # a fixed order: one buffer
+            key = ("fields", tuple(names), dtype)
+            buf = self._buffers.get(key) if reuse else None
+            if buf is None:
+                buf = np.empty((len(names),) + self.grid.shape, dtype)
+            views = dict(zip(names, buf, strict=True))
+            px, py = self.lattice
+            work = {n: v[:px, :py] for n, v in views.items()}
+        else:
+            ctype = np.complex64 if np.dtype(dtype) == np.float32 else np.complex128
+            work = sorted({self._where[n][0] for n in names})
+            slots = {p: i for i, p in enumerate(work)}
+            key = ("fields", tuple(work), ctype)
+            buf = self._buffers.get(key) if reuse else None
+            if buf is None:
+                buf = np.empty((len(work),) + self.grid.shape, ctype)
+            views = {}
+            for n in names:
+                i, part = self._where[n]
+                views[n] = buf[slots[i]].imag if part else buf[slots[i]].real
+        if reuse:
+            self._buffers[key] = buf
+        return work, views, buf
 
     def _run(self, t, pairs, buf, finish=None):
-        """Transform `pairs` into `buf` (P, nx, ny) at the grid's vertices, then call
-        `finish(rows)` on blocks of vertex rows. With two threads each transforms half the pairs,
-        then each finishes half the rows."""
+        """Transform `pairs` (_fields_buffer's work) into `buf` at the grid's vertices, then call
+        `finish(rows)` on blocks of vertex rows. FFT with two threads: each transforms half the
+        pairs; matrix sums: BLAS threads its products. Then with two threads each finishes half
+        the rows."""
         if not pairs:
             return
+        nx, ny = self.grid.shape
+        f_step = max(1, BLOCK_VERTICES // ny)
+
+        def finish_rows(lo, hi):
+            for r in range(lo, hi, f_step):
+                finish(slice(r, min(r + f_step, hi)))
+
+        if self._matrix is not None:
+            self._matrix.write(t, pairs)
+            _repeat_periods(buf, self.lattice)
+        else:
+            self._fft(t, pairs, buf)
+        if finish is None:
+            return
+        if not (self._threaded and len(buf) > 1):
+            finish_rows(0, nx)
+            return
+        split = (nx + 1) // 2
+        for _ in _executor().map(finish_rows, (0, split), (split, nx)):
+            pass
+
+    def _fft(self, t, pairs, buf):
+        """The FFT sums of `pairs` into `buf`; with two threads each transforms half the pairs."""
         spectrum = self.spectrum(t, self._work("spectrum", self.lattice[::-1], True))
         nx, ny = self.grid.shape
         rx = min(nx, self.lattice[0])
@@ -321,41 +390,28 @@ class GridEvaluator:
         # enough to make the allocator hand its pages back and fault them in again every frame.
         # finish() goes by blocks of about 32k vertices: in cache, and few calls.
         y_step = max(8, (1 << 20) // (16 * len(pairs) * self.lattice[1]))
-        f_step = max(1, BLOCK_VERTICES // ny)
 
         def transform(chunk, out):
             partial = self._x_pass(spectrum, chunk)
             for lo in range(0, rx, y_step):
                 self._y_pass(partial, slice(lo, min(lo + y_step, rx)), out)
 
-        def finish_rows(lo, hi):
-            for r in range(lo, hi, f_step):
-                finish(slice(r, min(r + f_step, hi)))
-
         if not (self._threaded and len(pairs) > 1):
             transform(pairs, buf)
-            if finish is not None:
-                finish_rows(0, nx)
             return
         # Both halves run on the pool's two threads, the caller waits: large transients (the
         # transforms' outputs) allocated on Blender's main thread are paged in anew each frame.
-        pool = _executor()
         half = (len(pairs) + 1) // 2
-        for _ in pool.map(transform, (pairs[:half], pairs[half:]), (buf[:half], buf[half:])):
+        for _ in _executor().map(transform, (pairs[:half], pairs[half:]), (buf[:half], buf[half:])):
             pass
-        if finish is not None:
-            split = (nx + 1) // 2
-            for _ in pool.map(finish_rows, (0, split), (split, nx)):
-                pass
 
     def spectral_fields(self, t, names, dtype=np.float64):
         """{name: (nx, ny) real field at the grid's vertices} for the named spectral fields ("h",
         "dx", "dy", "h_x", "h_y", "dx_x", "dy_y", "dx_y" as in FFTOcean, the D terms here scaled
         by λ), fresh arrays."""
-        ctype = np.complex64 if np.dtype(dtype) == np.float32 else np.complex128
-        pairs, where, buf = self._fields_buffer(list(names), ctype, reuse=False)
-        self._run(checks.time(t), pairs, buf)
-        return {n: (buf[i].imag if part else buf[i].real).copy() for n, (i, part) in where.items()}
+        sums, views, buf = self._fields_buffer(list(names), dtype, reuse=False)
+        self._run(checks.time(t), sums, buf)
+        return {n: v.copy() for n, v in views.items()}
 
     def _buffer(self, name, shape, reuse=True):
         if not reuse:
@@ -392,8 +448,7 @@ class GridEvaluator:
             # The Jacobian is the normal's z component before normalisation: one buffer.
             out["jacobian"] = self._buffer("jacobian", (nx, ny), reuse or not want["jacobian"])
         work = [self._buffer(f"work{i}", (nx, ny)) for i in range(5)]
-        pairs, where, buf = self._fields_buffer(names, np.complex64, reuse=True)
-        views = {n: buf[i].imag if part else buf[i].real for n, (i, part) in where.items()}
+        sums, views, buf = self._fields_buffer(names, np.float32, reuse=True)
         rest_x, rest_y = self._rest[0][:, None], self._rest[1][None, :]
 
         whole = (views, out, work, chop, rest_x, rest_y, positions)
@@ -417,7 +472,7 @@ class GridEvaluator:
             for name, value in out.items()
             if name != "jacobian" or want["jacobian"]
         }
-        plan = (pairs, where, buf, finish, result, want["displacement"])
+        plan = (sums, views, buf, finish, result, want["displacement"])
         if reuse:
             self._plans[key] = plan
         return plan
@@ -427,22 +482,20 @@ class GridEvaluator:
         metres ("position", the rest point plus displacement, instead with positions=True),
         "normal" (M, 3) unit normals of the displaced surface, "jacobian" (M,). With reuse=True
         the arrays are the evaluator's own buffers, overwritten by the next call."""
-        pairs, where, buf, finish, result, displaced = self._plan(
+        sums, views, buf, finish, result, displaced = self._plan(
             checks.fields(fields, FIELDS), bool(positions), reuse
         )
-        self._run(checks.time(t), pairs, buf, finish)
+        self._run(checks.time(t), sums, buf, finish)
         if displaced:
-            self._last = (buf, where)
+            self._last = views
         return dict(result)
 
     def last_displacement(self):
         """The displacement (M, 3) float32 of the last evaluate() that computed one (positions or
         not): a fresh array, without the rest points' float32 round trip."""
-        buf, where = self._last
         nx, ny = self.grid.shape
-        f = {n: buf[i].imag if part else buf[i].real for n, (i, part) in where.items()}
         disp = np.empty((nx, ny, 3), np.float32)
-        _displacement(f, disp, self.choppiness, False, None, None)
+        _displacement(self._last, disp, self.choppiness, False, None, None)
         return disp.reshape(nx * ny, 3)
 
     def tile_order(self, mesh_array, resolution):
@@ -471,6 +524,85 @@ def _bins(m, q, p):
         np.add(b, p, out=b, where=b < 0)
         return b
     return np.remainder(b, p)
+
+
+# The cost model's seconds per unit, fitted to both methods' sums timed side by side on this
+# project's 2-core machine (lattices 32 … 512, 19 sizes, medians of 3 runs; it picks the faster
+# except at two near-ties, 63 and 299, within 20 %): a float64 multiply–add in BLAS's products
+# (measured alone: 51–84 ps), a unit of pocketfft's cost guess, a lattice point per field of
+# each method's memory-bound passes, and the matrix sums' fixed per-frame cost (Python calls).
+MATRIX_SECONDS = 6.0e-11
+FFT_SECONDS = 6.6e-10
+PASS_SECONDS = {"fft": 6.9e-9, "matrix": 6.3e-9}
+MATRIX_FRAME_SECONDS = 1.0e-4
+
+
+def fft_units(n):
+    """pocketfft's cost guess for a complex transform of length n: Σ of its prime factors
+    (× 1.1 above 5) times n, or where that is more and n has a prime factor above √n, a
+    Bluestein transform: 3× the guess at the smallest 2·3·5·7·11-smooth length ≥ 2n − 1
+    (pocketfft's own choice of plan)."""
+
+    def guess(m):
+        total, rest, f = 0.0, m, 2
+        while f * f <= rest:
+            while rest % f == 0:
+                total += f if f <= 5 else 1.1 * f
+                rest //= f
+            f += 1
+        if rest > 1:
+            total += rest if rest <= 5 else 1.1 * rest
+        return total * m
+
+    largest, rest, f = 1, n, 2
+    while f * f <= rest:
+        while rest % f == 0:
+            largest, rest = f, rest // f
+        f += 1
+    largest = max(largest, rest)
+    if n < 50 or largest * largest <= n:
+        return guess(n)
+    padded = 2 * n - 1
+    while not _smooth(padded):
+        padded += 1
+    return min(guess(n), 3.0 * guess(padded))
+
+
+def _smooth(m):
+    for f in (2, 3, 5, 7, 11):
+        while m % f == 0:
+            m //= f
+    return m == 1
+
+
+def transform_costs(lattice, shape, modes_shape, names):
+    """Estimated seconds per frame of the named fields' sums on a (px, py) lattice for a grid
+    of `shape` vertices, by method: "fft" (⌈F/2⌉ complex transforms of px × py) and, where the
+    grid spans a whole lattice period on both axes, "matrix" (core.matrix_sum's products)."""
+    px, py = lattice
+    points = px * py * len(names)
+    pairs = (len(names) + 1) // 2
+    threads = 2 if px * py >= _THREADED_CELLS and pairs > 1 else 1  # as GridEvaluator splits
+    fft = FFT_SECONDS * pairs * (py * fft_units(px) + px * fft_units(py))
+    costs = {"fft": (fft + PASS_SECONDS["fft"] * points) / threads}
+    if shape[0] >= px and shape[1] >= py:
+        costs["matrix"] = (
+            MATRIX_SECONDS * matrix_sum.multiply_adds(lattice, modes_shape, names)
+            + PASS_SECONDS["matrix"] * points
+            + MATRIX_FRAME_SECONDS
+        )
+    return costs
+
+
+def _repeat_periods(buf, lattice):
+    """Fill (F, nx, ny) beyond its first lattice period (px, py) with copies of it: vertex i is
+    lattice point i mod p."""
+    px, py = lattice
+    nx, ny = buf.shape[1:]
+    for c in range(py, ny, py):
+        buf[:, :px, c : c + py] = buf[:, :px, : min(py, ny - c)]
+    for r in range(px, nx, px):
+        buf[:, r : r + px] = buf[:, : min(px, nx - r)]
 
 
 def _row_runs(rows, period, count):
