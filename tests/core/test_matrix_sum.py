@@ -102,7 +102,7 @@ def test_matrix_memory_is_estimated_and_budgeted():
     shape = matrix_sum.modes_shape(ocean)
     assert shape == (95, 96)  # |mx| ≤ N/2 − 1, 0 ≤ my ≤ N/2 − 1
     sums = matrix_sum.MatrixSum(ocean, (199, 199), (1, 1), grid.origin, 1.0)
-    sums.write(T, {n: np.empty((199, 199)) for n in names})
+    sums.write(T, names, np.empty((len(names), 199, 199)))
 
     def held(x):
         if isinstance(x, np.ndarray):

@@ -327,7 +327,7 @@ class GridEvaluator:
     def _fields_buffer(self, names, dtype, reuse):
         """(work, {name: (nx, ny) view}, buffer) for `names` in float `dtype`. FFT: the pair
         indices and a (P, nx, ny) complex buffer, a pair's fields its real and imaginary parts;
-        matrix sums: {name: its view over the lattice} and a (F, nx, ny) real buffer."""
+        matrix sums: the names in buffer order and a (F, nx, ny) real buffer."""
         if self._matrix is not None:
             names = [n for n in matrix_sum.TERMS if n in names]  # a fixed order: one buffer
             key = ("fields", tuple(names), dtype)
@@ -335,8 +335,7 @@ class GridEvaluator:
             if buf is None:
                 buf = np.empty((len(names),) + self.grid.shape, dtype)
             views = dict(zip(names, buf, strict=True))
-            px, py = self.lattice
-            work = {n: v[:px, :py] for n, v in views.items()}
+            work = tuple(names)
         else:
             ctype = np.complex64 if np.dtype(dtype) == np.float32 else np.complex128
             work = sorted({self._where[n][0] for n in names})
@@ -368,7 +367,7 @@ class GridEvaluator:
                 finish(slice(r, min(r + f_step, hi)))
 
         if self._matrix is not None:
-            self._matrix.write(t, pairs)
+            self._matrix.write(t, pairs, buf)
             _repeat_periods(buf, self.lattice)
         else:
             self._fft(t, pairs, buf)

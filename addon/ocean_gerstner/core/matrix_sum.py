@@ -58,7 +58,7 @@ def memory(lattice, modes_shape, names):
     width = 2 * mh * len(combos(names))
     coefficients = 3 * (2 * k + 1) * width  # the cos and sin tables and this frame's
     x_sums = (2 * _half(px) + px) * width
-    y_sums = 2 * len(names) * _half(py) * (mh + px)
+    y_sums = 2 * len(names) * _half(py) * (mh + px)  # the matrices and the products
     return 8 * (coefficients + x_sums + y_sums + (2 * k + 1) * _half(px) + 2 * mh * _half(py))
 
 
@@ -157,60 +157,56 @@ class MatrixSum:
         return a_tab, b_tab
 
     def _y_matrices(self, names, sums):
-        """Per combo: (fields, the matrix its x sum's real part multiplies, the one its
-        imaginary part multiplies, which fields take their odd part from the real part, and
-        kept buffers for the two products); each field's block of columns is even or odd in y."""
-        out = []
-        px, py = self.lattice
+        """For the fields in order: which x sums' real or imaginary parts (blocks of the x sums'
+        columns) their even parts in y come from, then their odd parts, and the matrices those
+        multiply, (2F, Mh, py//2 + 1)."""
         ky = self._ky[:, None]
-        for pair in sums:
-            fields = [n for n in names if TERMS[n][:2] == pair]
-            from_re, from_im = [], []
-            for n in fields:
-                dy = TERMS[n][2]
-                scale = self._chop if n in _CHOPPED else 1.0
-                # Re(c·G·e^{iθ}): c real gives c·(Gr·cos − Gi·sin), c = iβ gives
-                # −β·(Gi·cos + Gr·sin).
-                if dy == "iky":
-                    beta = scale * ky
-                    from_re.append(-beta * self._sy)
-                    from_im.append(-beta * self._cy)
-                else:
-                    alpha = scale * (-(ky * ky) if dy == "-ky2" else 1.0)
-                    from_re.append(alpha * self._cy)
-                    from_im.append(-alpha * self._sy)
-            odd_from_re = [TERMS[n][2] == "iky" for n in fields]
-            products = (np.empty((px, len(fields) * _half(py))) for _ in range(2))
-            out.append((fields, np.hstack(from_re), np.hstack(from_im), odd_from_re, *products))
-        return out
+        blocks, even, odd = [], [], []
+        for n in names:
+            c = 2 * sums.index(TERMS[n][:2])
+            scale = self._chop if n in _CHOPPED else 1.0
+            # Re(y·G·e^{iθ}): y = α real gives α·(Gr·cos − Gi·sin), y = iβ gives
+            # −β·(Gi·cos + Gr·sin).
+            if TERMS[n][2] == "iky":
+                beta = scale * ky
+                blocks.append((c + 1, c))
+                even.append(-beta * self._cy)
+                odd.append(-beta * self._sy)
+            else:
+                alpha = scale * (-(ky * ky) if TERMS[n][2] == "-ky2" else 1.0)
+                blocks.append((c, c + 1))
+                even.append(alpha * self._cy)
+                odd.append(-alpha * self._sy)
+        index = [b[0] for b in blocks] + [b[1] for b in blocks]
+        return index, np.stack(even + odd)
 
     def _plan(self, names):
-        names = tuple(names)
         plan = self._plans.get(names)
         if plan is None:
             sums = combos(names)
-            px = self.lattice[0]
+            px, py = self.lattice
             a_tab, b_tab = self._coefficient_tables(sums)
             width = a_tab.shape[-1]
+            index, y = self._y_matrices(names, sums)
             work = {
                 "a": np.empty(a_tab.shape[1:]),
                 "b": np.empty(b_tab.shape[1:]),
                 "even": np.empty((_half(px), width)),
                 "odd": np.empty((_half(px), width)),
                 "x": np.empty((px, width)),
+                "y": np.empty((len(index), px, _half(py))),
             }
-            plan = self._plans[names] = (a_tab, b_tab, self._y_matrices(names, sums), work)
+            plan = self._plans[names] = (a_tab, b_tab, index, y, work)
         return plan
 
     # --- per frame ---------------------------------------------------------------------------
 
-    def write(self, t, targets):
-        """The fields at time t into targets {name: (px, py) float array or view}, at lattice
-        point [i, j]."""
-        names = tuple(targets)
-        a_tab, b_tab, y_sums, work = self._plan(names)
+    def write(self, t, names, out):
+        """The named fields at time t into out (F, ≥ px, ≥ py) float, field f at lattice point
+        [i, j] in out[f, i, j]."""
+        a_tab, b_tab, index, y, work = self._plan(tuple(names))
         px, py = self.lattice
-        k_max, mh = self.modes_shape
+        mh = self.modes_shape[1]
         theta = phase.wrapped(self._omega_unique * t)
         c = np.take(np.cos(theta), self._omega_index)
         s = np.take(np.sin(theta), self._omega_index)
@@ -227,15 +223,17 @@ class MatrixSum:
         h = _half(px)
         np.add(even, odd, out=g[:h])
         np.subtract(even[1 : px - h + 1], odd[1 : px - h + 1], out=g[px - 1 : h - 1 : -1])
-        hy = _half(py)
-        for c_index, (fields, from_re, from_im, odd_from_re, re, im) in enumerate(y_sums):
-            lo = c_index * 2 * mh
-            np.matmul(g[:, lo : lo + mh], from_re, out=re)
-            np.matmul(g[:, lo + mh : lo + 2 * mh], from_im, out=im)
-            for f, name in enumerate(fields):
-                cols = slice(f * hy, (f + 1) * hy)
-                e, o = (im[:, cols], re[:, cols]) if odd_from_re[f] else (re[:, cols], im[:, cols])
-                out = targets[name]
-                np.add(e, o, out=out[:, :hy])
-                mirror = slice(1, py - hy + 1)
-                np.subtract(e[:, mirror], o[:, mirror], out=out[:, py - 1 : hy - 1 : -1])
+        # y sums: every field's even and odd parts (BLAS on the blocks in place: a gathered copy
+        # and one batched product measured slower), then the mirror, all fields at once.
+        blocks = g.reshape(px, n_blocks, mh).transpose(1, 0, 2)
+        products = work["y"]
+        for i, b in enumerate(index):
+            np.matmul(blocks[b], y[i], out=products[i])
+        f, h = len(names), _half(py)
+        even, odd = products[:f], products[f:]
+        np.add(even, odd, out=out[:f, :px, :h])
+        np.subtract(
+            even[..., 1 : py - h + 1],
+            odd[..., 1 : py - h + 1],
+            out=out[:f, :px, py - 1 : h - 1 : -1],
+        )
