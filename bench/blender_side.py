@@ -172,6 +172,7 @@ def _profile(scene, ours, theirs, start, count):
     spectrum = cum("core/lattice.py", "spectrum")
     x_pass, y_pass = cum("core/lattice.py", "_x_pass"), cum("core/lattice.py", "_y_pass")
     assemble = cum("core/lattice.py", "finish")  # the evaluator's per-block assembly
+    matrix = cum("core/matrix_sum.py", "write")  # the sums by matrix products, where chosen
     parts = {
         "frame_set (profiled)": 1e3 * wall / count,
         "handlers (Python)": cum("blender/updater.py", "on_frame_change")
@@ -181,11 +182,13 @@ def _profile(scene, ours, theirs, start, count):
         "    spectrum h̃(k, t)": spectrum,
         "    transforms along kx (with the multipliers)": x_pass,
         "    transforms along ky (and the cast to the mesh)": y_pass,
+        "    sums by matrix products (spectrum included)": matrix,
         "    displacement, Jacobian, normals": assemble,
         "    rest of GridEvaluator.evaluate": cum("core/lattice.py", "evaluate")
         - spectrum
         - x_pass
         - y_pass
+        - matrix
         - assemble,
         "  tile sampling (meshes off any lattice)": cum("core/sampling.py", "__call__"),
         "  FoamHistory (foam.py)": cum("core/foam.py", "__call__"),
