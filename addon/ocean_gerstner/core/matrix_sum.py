@@ -1,6 +1,7 @@
 """The tile's Fourier sum at a p-point lattice by matrix products instead of FFTs (core.lattice):
-for lattice sizes with a large prime factor, where pocketfft falls back to Bluestein, and for
-small ones, where a few BLAS calls cost less than numpy's per-transform overhead.
+for lattice sizes with a large prime factor, where pocketfft falls back to Bluestein (199: about
+half the FFT's time), and on small lattices, where both cost about the same (the cost model in
+core.lattice picks per mesh).
 
 A real field f = Re Σ_{my ≥ 0} w·Σ_mx m(k)·h̃(k)·e^{ik·x} (w = 1 on the row ky = 0, 2 above it)
 is summed along x, then along y. Every multiplier m(k) is s(k)·dx(kx)·dy(ky) with s ∈ {1, 1/k},
@@ -12,6 +13,8 @@ All in float64: the same sum as the FFT to round-off.
 
 Per frame, besides BLAS: the modes' coefficients a·cos ωt + b·sin ωt for every combo at once
 (precomputed per-combo tables), and the even ± odd halves written into the fields' buffers.
+BLAS threads the products itself; on a loaded machine (or next to Blender's own threads) its
+threads' hand-offs make the frame time erratic, where one BLAS thread is steady (bench/).
 """
 
 import math
@@ -79,11 +82,11 @@ def _live_modes(ocean):
     return mx, my, a[live], b[live], omega[live]
 
 
-def _twiddles(p, q, count, first):
-    """cos and sin of 2π·(m·q·j mod p)/p, [j, m] for j = 0 … p//2 and m = first … count − 1:
-    the phase reduced in integers, so exact for any m and j."""
+def _twiddles(p, q, count):
+    """cos and sin of 2π·(m·q·j mod p)/p, [j, m] for j = 0 … p//2 and m = 0 … count − 1: the
+    phase reduced in integers, so exact for any m and j."""
     j = np.arange(_half(p))[:, None]
-    m = np.arange(first, count)[None, :]
+    m = np.arange(count)[None, :]
     angle = (2.0 * math.pi / p) * ((m * q * j) % p)
     return np.cos(angle), np.sin(angle)
 
@@ -118,9 +121,9 @@ class MatrixSum:
         self._chop = float(choppiness)
         px, py = lattice
         qx, qy = periods
-        self._cx, self._sx = _twiddles(px, qx, k_max + 1, 0)
+        self._cx, self._sx = _twiddles(px, qx, k_max + 1)
         self._sx = np.ascontiguousarray(self._sx[:, 1:])
-        self._cy, self._sy = (np.ascontiguousarray(t.T) for t in _twiddles(py, qy, mh, 0))
+        self._cy, self._sy = (np.ascontiguousarray(t.T) for t in _twiddles(py, qy, mh))
         self._plans = {}
 
     # --- per set of fields -------------------------------------------------------------------
