@@ -7,7 +7,8 @@ Rows: our single 256² FFT tile on a 257² grid (normals + chop, no foam); the m
 resolution 16 (256²); the default three cascades to the horizon at the default preset's grids,
 viewport and render alike (128², 128², 128²; FFT Cascades render at the viewport's), and with
 a 256² last cascade (Viewport Resolution 256, as the storm preset), each reaching 20 km and 1 km
-(the growth with the sea's extent). The scene camera renders 1920×1080. Standalone:
+(the growth with the sea's extent), and four 128² cascades (the wind-sea presets' count: the
+fourth resolves the near field's metre-scale waves) to 20 km. The scene camera renders 1920×1080. Standalone:
 `PYTHONPATH=addon python -m bench.horizon [--quick]`.
 """
 
@@ -18,11 +19,12 @@ import numpy as np
 
 from . import blender_side
 
-ROWS = (
-    ("cascades 128/128/128, 20 km", "128", 20e3),
-    ("cascades 128/128/128, 1 km", "128", 1e3),
-    ("cascades 128/128/256, 20 km", "256", 20e3),
-    ("cascades 128/128/256, 1 km", "256", 1e3),
+ROWS = (  # label, last cascade's resolution, cascades, reach (m)
+    ("cascades 128/128/128, 20 km", "128", 3, 20e3),
+    ("cascades 128/128/128, 1 km", "128", 3, 1e3),
+    ("cascades 128/128/256, 20 km", "256", 3, 20e3),
+    ("cascades 128/128/256, 1 km", "256", 3, 1e3),
+    ("cascades 128/128/128/128, 20 km", "128", 4, 20e3),
 )
 
 
@@ -40,10 +42,11 @@ def _scene():
     scene.camera = cam
     scene.render.resolution_x, scene.render.resolution_y = 1920, 1080
     oceans = {"single 256² tile (257² vertices)": ours, "Ocean modifier r=16 (256²)": theirs[16]}
-    for label, resolution, reach in ROWS:
+    for label, resolution, count, reach in ROWS:
         bpy.ops.ocean_gerstner.add(
             preset="moderate_sea",
             model="CASCADES",
+            cascade_count=count,
             add_camera=False,
             add_sun=False,
             add_sky=False,

@@ -16,10 +16,11 @@ FRAMES = (1, 3)
 
 
 def _cascade_blend(tmp_path):
-    """A saved .blend with a moderate_sea FFT Cascades ocean seen by a camera 10 m up."""
+    """A saved .blend with a moderate_sea FFT Cascades ocean of the model's default three
+    cascades (the preset has four) seen by a camera 10 m up."""
     import bpy
 
-    args = dict(preset="moderate_sea", model="CASCADES", add_sky=False)
+    args = dict(preset="moderate_sea", model="CASCADES", cascade_count=3, add_sky=False)
     assert bpy.ops.ocean_gerstner.add(**args) == {"FINISHED"}
     obj = bpy.context.view_layer.objects.active
     scene = bpy.context.scene

@@ -127,7 +127,8 @@ def test_renders_use_the_viewport_grids_and_fft_keeps_its_render_resolution(scen
     assert (s.resolution, s.render_resolution) == ("128", "256")  # the moderate sea's
     monkeypatch.setattr(runtime.flags, "rendering", True)
     scene.frame_set(2)
-    assert _engine(obj).resolutions == (128, 128, 128)
+    assert s.cascade_count == 4  # the wind-sea presets': the fourth resolves the near field
+    assert _engine(obj).resolutions == (128, 128, 128, 128)
     s.model = "FFT"
     assert translate.ocean_params(s, render=True).resolution == 256
 
