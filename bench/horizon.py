@@ -8,8 +8,8 @@ resolution 16 (256²); the default three cascades to the horizon at the default 
 viewport and render alike (128², 128², 128²; FFT Cascades render at the viewport's), and with
 a 256² last cascade (Viewport Resolution 256, as the storm preset), each reaching 20 km and 1 km
 (the growth with the sea's extent), and four 128² cascades (the wind-sea presets' count: the
-fourth resolves the near field's metre-scale waves) to 20 km. The scene camera renders 1920×1080. Standalone:
-`PYTHONPATH=addon python -m bench.horizon [--quick]`.
+fourth resolves the near field's metre-scale waves) to 20 km. The scene camera renders
+1920×1080. Standalone: `PYTHONPATH=addon python -m bench.horizon [--quick]`.
 """
 
 import argparse
