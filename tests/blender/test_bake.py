@@ -333,3 +333,23 @@ def test_cli_bake_prints_progress_and_refuses_bad_input(tmp_path):
     )
     assert proc.returncode == 1 and "outside the scene's frame range 1-250" in proc.stderr
     assert not (tmp_path / "x").exists() and "Traceback" not in proc.stderr
+
+
+def test_workers_together_stay_within_one_engines_memory_budget(scene, tmp_path, monkeypatch):
+    """Each worker builds its own engine: --jobs is lowered until their estimated memory
+    (fft_ocean.estimate_memory of the tile) fits the budget one engine may use."""
+    from ocean_gerstner import bake_pool
+    from ocean_gerstner.blender import bake
+    from ocean_gerstner.core import fft_ocean
+
+    path, obj, scene = _ocean_blend(tmp_path)
+    plan = bake.Plan(obj, scene)
+    one = fft_ocean.estimate_memory(max(plan.detail.params.resolution, 128))
+    assert bake._worker_bytes(plan) == one
+    used = []
+    monkeypatch.setattr(bake_pool, "run", lambda job, p, jobs, progress: used.append(jobs))
+    for budget, want in ((int(2.5 * one), [2]), (int(1.5 * one), [])):  # [] = in this process
+        monkeypatch.setattr(fft_ocean, "DEFAULT_MEMORY_BUDGET", budget)
+        used.clear()
+        bake.bake(obj, scene, folder=str(tmp_path / f"b{budget}"), jobs=4, overwrite=True)
+        assert used == want, (budget, used)

@@ -39,7 +39,7 @@ from ..bake_files import (
     remove_orphans,
     temporary,
 )
-from ..core import GridSampler
+from ..core import GridSampler, cascades, fft_ocean
 from . import cascade_bake, floor, sun
 from . import mesh as ocean_mesh
 
@@ -210,6 +210,16 @@ def read_manifest(folder):
     return data
 
 
+def _worker_bytes(plan):
+    """An upper bound of one bake worker's engine: its FFT tiles' tables and fields
+    (fft_ocean.estimate_memory), every cascade at the larger of its grids."""
+    params = plan.detail.params
+    if params is None:  # a fixed wave set (the report's): a few waves, no tile
+        return 0
+    tiles = getattr(plan.detail, "count", 1)
+    return tiles * fft_ocean.estimate_memory(max(params.resolution, cascades.DEFAULT_RESOLUTION))
+
+
 def chunk_frames(frames, chunk):
     """The frames of chunk (i, n), 1 ≤ i ≤ n: the i-th of n contiguous, near-equal blocks."""
     first, last = frames
@@ -322,8 +332,9 @@ def bake(
 ):
     """prepare(), then write chunk (i, n)'s frames, skipping complete ones, with `jobs` worker
     processes (default: one per core, each with at least FRAMES_PER_WORKER frames; 1 = in this
-    process). `progress(done, total, frame)` is called here after each frame written. Returns
-    the manifest. The files are the same bytes however the frames were split."""
+    process; fewer where their engines together would pass fft_ocean.DEFAULT_MEMORY_BUDGET).
+    `progress(done, total, frame)` is called here after each frame written. Returns the
+    manifest. The files are the same bytes however the frames were split."""
     plan, out, manifest = prepare(obj, scene, frames, folder, precision, overwrite)
     todo = missing_frames(
         out, plan.fields, plan.cascade_indices, chunk_frames(manifest["frames"], chunk)
@@ -333,6 +344,8 @@ def bake(
     job = plan.job(out, todo)
     if jobs is None:
         jobs = min(bake_pool.default_jobs(), math.ceil(len(todo) / FRAMES_PER_WORKER))
+    # every worker builds its own engine: together they stay within one engine's budget
+    jobs = max(1, min(jobs, fft_ocean.DEFAULT_MEMORY_BUDGET // max(_worker_bytes(plan), 1)))
     if not exr_writer.available():  # the add-on run without its wheels: Blender writes
         writer = _Writer(precision)
         try:
