@@ -156,46 +156,62 @@ STATES = (
 )
 
 
+RUN = 5  # timed consecutive frames per state and round
+STATE_FRAMES = 2000  # frames between the states' own sequences (their past planes never shared)
+
+
 def wake_cost(quick=False, log=print):
     """`frame_set` medians (ms) of the 256² FFT ocean alone, with the boat floating on it, and
-    with its wake too, per SETTINGS: one frame of each state in turn per round (a new frame
-    each time, the wake built once beforehand), so that the load of other processes falls on
-    all three alike; and the median of the wake's own step (`blender.wakes.add`, timed inside
-    those frames: on a loaded machine the difference of frame medians is noisier than it).
-    Needs the bpy wheel (None without it)."""
+    with its wake too, per SETTINGS, as a user sees them: playback of consecutive frames. Each
+    state plays its own sequence of consecutive frames (the wake's inside the path's range, the
+    others STATE_FRAMES apart, so no state finds planes another state fitted), RUN frames at a
+    time, the states taking turns (their order rotated each round) so that the load of other
+    processes falls on all three alike. The first frame after each switch is played but not
+    timed (the switch itself tags the depsgraph, which playback never does). Stepping one
+    frame per state in turn, as this bench did before, measured no playback: each floating
+    frame then met the response's past planes of frames never played and fitted 1.5–2 new
+    ones, where playback fits one. Also the median of the wake's own step
+    (`blender.wakes.add`, timed inside those frames: on a loaded machine the difference of
+    frame medians is noisier than it). Needs the bpy wheel (None without it)."""
     try:
         import bpy  # noqa: F401  (the bench's Blender part needs the wheel)
     except ImportError:
         return None
     from ocean_gerstner.blender import wakes as blender_wakes
 
-    rounds = 4 if quick else 40
+    rounds = 4 if quick else 20
     rows = []
-    add, add_ms = blender_wakes.add, []
+    add, add_ms, timing = blender_wakes.add, [], [False]
 
     def timed_add(*args):
         start = time.perf_counter()
         out = add(*args)
-        add_ms.append(1e3 * (time.perf_counter() - start))
+        if timing[0]:
+            add_ms.append(1e3 * (time.perf_counter() - start))
         return out
 
     blender_wakes.add = timed_add  # the surface hook looks it up at each call
     try:
         for history, radius in SETTINGS:
             scene, _, boat = _boat_scene(history, radius)
-            frames = iter(range(5, 10_000))
+            # From frame 2 the wake's (rounds + 1)·(RUN + 1) frames stay in its path's range.
+            cursors = [2 + (len(STATES) - 1 - s) * STATE_FRAMES for s in range(len(STATES))]
             samples = {name: [] for name, _, _ in STATES}
-            for i in range(rounds + 1):
-                if i == 1:
-                    add_ms.clear()  # the first round builds the wake and the floating engine
-                for name, floats, wakes_on in STATES:
+            for i in range(rounds + 1):  # round 0: builds the wake and the floating planes
+                for s in (np.arange(len(STATES)) + i) % len(STATES):
+                    name, floats, wakes_on = STATES[s]
                     boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
-                    start = time.perf_counter()
-                    scene.frame_set(next(frames))
-                    if i:
-                        samples[name].append(time.perf_counter() - start)
+                    for j in range(RUN + 1):
+                        timing[0] = i > 0 and j > 0
+                        start = time.perf_counter()
+                        scene.frame_set(cursors[s])
+                        if timing[0]:
+                            samples[name].append(time.perf_counter() - start)
+                        cursors[s] += 1
+                timing[0] = False
             ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
             ms["wake step"] = float(np.median(add_ms))
+            add_ms.clear()
             row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
             rows.append(row)
             log(" ".join(wake_table([row])[-1:]))
