@@ -242,10 +242,8 @@ def _plane_cache(obj, world, track, fps):
     """The past planes of `obj`, kept while its sea, path and footprint stay the same."""
     s = obj.ocean_float
     depends = (
-        world.surface,  # held here, so its id cannot be reused while the entry lives
-        world.linear.tobytes(),
-        world.local(np.zeros((1, 2))).tobytes(),
-        (world.speed, world.offset, fps),
+        world,  # a new one for a new surface, transform or clock; held, so never reused
+        fps,
         track.signature(),
         (tuple(s.hull_size), tuple(s.hull_centre)),
     )

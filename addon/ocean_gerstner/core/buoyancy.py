@@ -25,6 +25,7 @@ function of t alone; with 24 samples it errs by < 1 % of the wave amplitude at a
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -128,15 +129,19 @@ class Pose:
         return float(self.euler[0])
 
 
+@functools.lru_cache(maxsize=16)  # the same for every frame of an object (read-only arrays)
 def response_weights(response_time, samples):
     """(lags (S,), weights (S,)) of the response convolution: the plane at time t is
     Σ w_j·plane(t − lag_j). No response (τ = 0): the single lag 0 with weight 1."""
     if response_time == 0.0:
-        return np.zeros(1), np.ones(1)
-    edges = np.linspace(0.0, RESPONSE_WINDOW, samples + 1)
-    cdf = 1.0 - (1.0 + edges) * np.exp(-edges)  # ∫₀ˢ u·e^{−u} du, s in units of τ
-    weights = np.diff(cdf)
-    return 0.5 * (edges[:-1] + edges[1:]) * response_time, weights / weights.sum()
+        lags, weights = np.zeros(1), np.ones(1)
+    else:
+        edges = np.linspace(0.0, RESPONSE_WINDOW, samples + 1)
+        cdf = 1.0 - (1.0 + edges) * np.exp(-edges)  # ∫₀ˢ u·e^{−u} du, s in units of τ
+        lags, weights = 0.5 * (edges[:-1] + edges[1:]) * response_time, np.diff(cdf)
+        weights = weights / weights.sum()
+    lags.flags.writeable = weights.flags.writeable = False
+    return lags, weights
 
 
 def float_pose(
@@ -181,12 +186,14 @@ def float_pose(
     lags, weights = response_weights(tau, response_samples)
     if time_step is not None:
         time_step = _check_number("time_step", time_step, 0.0, MAX_RESPONSE_TIME, True, "s")
+    whens = t - lags
+    if time_step is None:
+        keys = whens.tolist()
+    else:  # (rint rounds half to even, as round does)
+        keys = np.rint(whens / time_step).astype(np.int64).tolist()
+        whens = np.array(keys) * time_step
     planes = []
-    for lag in lags:
-        when = t - lag
-        key = when if time_step is None else round(when / time_step)
-        if time_step is not None:
-            when = key * time_step
+    for key, when in zip(keys, whens.tolist(), strict=True):
         plane = None if plane_cache is None else plane_cache.get(key)
         if plane is None:
             xy, yaw = _where(position, heading, when)
@@ -209,7 +216,9 @@ def float_pose(
     if lock_heading:
         forward = np.array([c, s, gx * c + gy * s])
         forward /= np.linalg.norm(forward)
-        matrix = np.column_stack([forward, np.cross(normal, forward), normal])
+        (nx, ny, nz), (fx, fy, fz) = normal, forward  # normal × forward (np.cross: ~20 µs)
+        port = [ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx]
+        matrix = np.column_stack([forward, port, normal])
     else:
         matrix = _shortest_tilt(normal) @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     euler = _euler_xyz(matrix, heading)

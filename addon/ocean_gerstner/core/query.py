@@ -160,6 +160,10 @@ class FFTSurface:
         self._a = weight * (h0 + h0_mirror_conj)
         self._b = weight * (-1j * (h0 - h0_mirror_conj))
         self._omega = omega
+        # ω depends on |k| alone, which the lattice repeats (~5× on a 256² tile): cos ωt and
+        # sin ωt once per distinct ω.
+        self._omega_distinct, inverse = np.unique(omega, return_inverse=True)
+        self._omega_index = inverse.reshape(omega.shape)
         safe = np.where(k > 0, k, 1.0)
         lam = ocean.params.choppiness
         ux, uy = 1j * kx / safe * (k > 0), 1j * ky / safe * (k > 0)
@@ -194,8 +198,8 @@ class FFTSurface:
         """[ky, field·kx] matrix of multiplier × h̃(k, t) ("jac") or × ∂h̃/∂t ("vel")."""
         key = (kind, t)
         if key not in self._cached:
-            theta = phase.wrapped(self._omega * t)
-            c, s = np.cos(theta), np.sin(theta)
+            theta = phase.wrapped(self._omega_distinct * t)
+            c, s = np.cos(theta).take(self._omega_index), np.sin(theta).take(self._omega_index)
             if kind == "vel":
                 spectrum, m = self._omega * (self._b * c - self._a * s), self._vel_multipliers
             else:
@@ -265,12 +269,15 @@ class SurfaceSum:
 # The report's set carries its four waves in WaveSet's columns (ReportWaves' docstring).
 ADAPTERS = {WaveSet: WaveSetSurface, ReportWaves: WaveSetSurface, FFTOcean: FFTSurface}
 _adapted = weakref.WeakKeyDictionary()  # model -> its adapter, built once per model
+# Classes whose instances passed the Protocol check: isinstance on a runtime Protocol inspects
+# every member each time (~20 µs), several times per floating object and frame.
+_surface_types = set()
 
 
 def as_surface(model):
-    """`model` as a Surface: itself if it provides the protocol, else its adapter (built once
-    per model object and reused while the model lives)."""
-    if isinstance(model, Surface):
+    """`model` as a Surface: its adapter if its class has one (built once per model object
+    and reused while the model lives), else itself if it provides the protocol."""
+    if type(model) in _surface_types:
         return model
     for cls, adapter in ADAPTERS.items():
         if isinstance(model, cls):
@@ -278,6 +285,9 @@ def as_surface(model):
             if surface is None:
                 _adapted[model] = surface = adapter(model)
             return surface
+    if isinstance(model, Surface):
+        _surface_types.add(type(model))
+        return model
     raise ValueError(
         f"model = {type(model).__name__} is not a Surface (displacement_and_jacobian, velocity, "
         f"period) and has no adapter; adapters exist for {', '.join(c.__name__ for c in ADAPTERS)}"
@@ -338,6 +348,27 @@ def query(
     surface = as_surface(model)
     p, t = checks.points(points_xy), checks.time(t)
     _check_solver(tolerance, max_iterations)
+    x, disp, jac, res, iterations, offset = _solve(surface, p, t, tolerance, max_iterations)
+    det = (1.0 + jac[:, 0, 0]) * (1.0 + jac[:, 1, 1]) - jac[:, 0, 1] * jac[:, 1, 0]
+    tx = np.stack([1.0 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
+    ty = np.stack([jac[:, 0, 1], 1.0 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
+    n = np.cross(tx, ty)
+    return SurfaceQuery(
+        height=disp[:, 2].copy(),
+        rest=x + offset,
+        displacement=disp,
+        normal=unit_vectors(n[:, 0], n[:, 1], n[:, 2]),
+        velocity=surface.velocity(x, t) if velocity else None,
+        jacobian=det,
+        residual=res,
+        converged=res <= tolerance,
+        iterations=iterations,
+    )
+
+
+def _solve(surface, p, t, tolerance, max_iterations):
+    """Newton's method for x0 + D_h(x0) = p: (x0 in the tile, D and G there, residual,
+    evaluations per point, the tile offset of p: x0 + offset is the world rest point)."""
     offset = np.zeros_like(p)
     if surface.period:
         offset = np.floor(p / surface.period) * surface.period
@@ -365,21 +396,7 @@ def query(
         damping[keep] = 1.0
         damping[active[~better]] *= 0.5
         active = active[(res[active] > tolerance) & (damping[active] > 1e-6)]
-    det = (1.0 + jac[:, 0, 0]) * (1.0 + jac[:, 1, 1]) - jac[:, 0, 1] * jac[:, 1, 0]
-    tx = np.stack([1.0 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
-    ty = np.stack([jac[:, 0, 1], 1.0 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
-    n = np.cross(tx, ty)
-    return SurfaceQuery(
-        height=disp[:, 2].copy(),
-        rest=x + offset,
-        displacement=disp,
-        normal=unit_vectors(n[:, 0], n[:, 1], n[:, 2]),
-        velocity=surface.velocity(x, t) if velocity else None,
-        jacobian=det,
-        residual=res,
-        converged=res <= tolerance,
-        iterations=iterations,
-    )
+    return x, disp, jac, res, iterations, offset
 
 
 def _newton_step(jac, r):
@@ -395,5 +412,8 @@ def _newton_step(jac, r):
 
 
 def heights(model, points_xy, t, tolerance=DEFAULT_TOLERANCE):
-    """Height of the displaced surface (m) above each world point (M, 2) at time t."""
-    return query(model, points_xy, t, velocity=False, tolerance=tolerance).height
+    """Height of the displaced surface (m) above each world point (M, 2) at time t: `query`'s,
+    without the normals and the rest it reports."""
+    p, t = checks.points(points_xy), checks.time(t)
+    _check_solver(tolerance, MAX_ITERATIONS)
+    return _solve(as_surface(model), p, t, tolerance, MAX_ITERATIONS)[1][:, 2]
