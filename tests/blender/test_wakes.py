@@ -112,6 +112,7 @@ def test_a_wake_frame_depends_on_its_frame_alone(scene):
 
 
 def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypatch):
+    # Of those, the ones the wake keeps as visible (on a steady frame: not under its floors).
     from ocean_gerstner.core import wake
 
     ocean, boat = _scene_with_boat(scene)
@@ -120,16 +121,19 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     evaluate = wake.KelvinWake.evaluate
 
     def counting(self, points_xy, t, fields=wake.FIELDS):
-        counted.append((len(points_xy), self.bounds(t)))
+        counted.append((np.array(points_xy), self, t))
         return evaluate(self, points_xy, t, fields)
 
     monkeypatch.setattr(wake.KelvinWake, "evaluate", counting)
     scene.frame_set(12)
-    ((count, box),) = counted
+    ((evaluated, w, t),) = counted
+    box = w.bounds(t)
     rest = _rest(ocean)
     inside = (rest[:, 0] >= box[0]) & (rest[:, 0] <= box[2])
     inside &= (rest[:, 1] >= box[1]) & (rest[:, 1] <= box[3])
-    assert count == inside.sum() < 0.5 * len(rest)
+    in_box = rest[inside, :2].astype(np.float64)
+    np.testing.assert_array_equal(evaluated, in_box[w.visible(in_box, t)])
+    assert len(evaluated) <= inside.sum() < 0.5 * len(rest)
 
 
 def test_a_steady_crossing_is_steady_on_every_frame_of_its_range(scene):

@@ -371,6 +371,33 @@ def test_steady_table_equals_the_exact_sum_within_its_bound(speed, heading, radi
         assert 0 < worst < TABLE_BOUND and rms < TABLE_BOUND / 10
 
 
+@pytest.mark.parametrize(
+    ("speed", "heading", "radius", "history", "draft"),
+    [(6.0, 30.0, 1.3, 10.0, 0.3), (U, -120.0, RADIUS, 26.0, DRAFT)],
+)
+def test_a_steady_frame_leaves_out_only_what_is_under_the_floors(
+    speed, heading, radius, history, draft
+):
+    # The points `visible` drops from the bounds: the exact sum there is under every floor,
+    # and they are a good part of the bounds (the decayed flanks and the bow's far side).
+    w, t = _straight(speed, heading, radius, history, draft)
+    pts = _in_bounds(w, t, 40_000, 5)
+    dropped = np.setdiff1d(np.arange(len(pts)), w.visible(pts, t))
+    assert len(dropped) > 0.3 * len(pts)
+    exact = w.evaluate(pts[dropped], t, exact=True)
+    d = exact["displacement"]
+    worst = {
+        "height": (np.abs(d[:, 2]).max(), wake.FLOOR_LENGTH),
+        "horizontal displacement": (np.hypot(d[:, 0], d[:, 1]).max(), wake.FLOOR_LENGTH),
+        "slope": (np.hypot(*exact["gradient"].T).max(), wake.FLOOR_SLOPE),
+        "foam": (exact["foam"].max(), wake.FLOOR_FOAM),
+    }
+    for name, (value, floor) in worst.items():
+        print(f"{name}: at most {value:.2e} where dropped (floor {floor:g})")
+        assert value < floor
+    assert np.abs(w.evaluate(pts, t)["displacement"][:, 2]).max() > 100 * wake.FLOOR_LENGTH
+
+
 def test_nearly_steady_paths_use_the_table_within_its_tolerance_only():
     # Steady means every emission within λ_s/(2π·100) of the straight track.
     tol = wake_steady.shortest_wave(1.3) / (2 * math.pi * 100)
@@ -385,6 +412,7 @@ def _assert_exact(w, t, seed):
     a, b = w.evaluate(pts, t), w.evaluate(pts, t, exact=True)
     for name in a:
         np.testing.assert_array_equal(a[name], b[name])
+    np.testing.assert_array_equal(w.visible(pts, t), np.arange(len(pts)))  # all in bounds
 
 
 def test_turns_speed_changes_and_start_ups_sum_the_emissions():

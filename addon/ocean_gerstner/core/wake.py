@@ -38,8 +38,11 @@ Steady frames. When every emission of a frame lies on a straight track at one sp
 _STEADY_TOL of the shortest wave that matters, `wake_steady.shortest_wave`) and none is faded by
 the path's ends, the wake and its foam are a fixed pattern in the source's frame: tabulated once
 per speed by the same sums (`wake_steady.BoatFrameTable`), a frame gathers them bilinearly at
-the points, at a cost of the points alone. Any other frame (turns, speed changes, the start-up
-within the history) sums the emissions; `evaluate(..., exact=True)` always does.
+the points, at a cost of the points alone. That pattern's envelope decays away from the track
+(outside Kelvin's wedge, beyond the bow wave) before the rings' reach: `visible` leaves out
+the points where the table holds only values under the FLOOR_* constants. Any other frame
+(turns, speed changes, the start-up within the history) sums the emissions;
+`evaluate(..., exact=True)` always does.
 
 Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
 e^{−age/foam_decay}, normalised by the distance the source travelled so a steady track is a
@@ -71,6 +74,10 @@ _GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up t
 # its ring by δ, a phase error of 2π·δ/λ ≤ 1 % of any wave's amplitude down to λ_s.
 _STEADY_TOL = 0.01 / (2.0 * math.pi)
 _STEADY_TABLES = 2  # boat-frame tables kept (one per speed; least recently used dropped)
+# What a steady frame leaves out (`visible`): heights and horizontal displacements under
+# 0.1 mm, slopes under 1e-4 (a normal turned by 0.006°), foam under 1e-3 (a quarter of an 8-bit
+# colour step): nothing a render shows.
+FLOOR_LENGTH, FLOOR_SLOPE, FLOOR_FOAM = 1e-4, 1e-4, 1e-3
 
 
 def _check(name, value, low, high, unit, low_open=False):
@@ -248,6 +255,27 @@ class KelvinWake:
         lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
+    def visible(self, points_xy, t):
+        """Indices of the points (M, 2) where the wake at time t may reach a floor
+        (FLOOR_LENGTH for heights and horizontal displacements, FLOOR_SLOPE for slopes,
+        FLOOR_FOAM for foam; vectors by their magnitude): on a steady frame those inside its
+        table's support over the floors (below them elsewhere), on any other frame those
+        inside `bounds` (zero elsewhere). Builds the steady table on first use."""
+        pts, t = checks.points(points_xy), checks.time(t)
+        live, weights, pos, _ = self._emissions(t)
+        steady = self._steady(live, weights, pos) if live.size else None
+        if steady is None:
+            box = self.bounds(t)
+            return np.zeros(0, np.intp) if box is None else _in_box(pts, box[:2], box[2:])
+        speed, (ex, ey) = steady
+        support = self._table(speed)[1]
+        if support is None:
+            return np.zeros(0, np.intp)
+        d = pts - pos[0]
+        return np.flatnonzero(
+            support.contains(d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey)
+        )
+
     def steady(self, t):
         """(speed m/s, heading unit (2,)) if the frame at t is steady (every emission on a
         straight track at one speed within the tolerance, none faded by the path's ends, and
@@ -325,7 +353,7 @@ class KelvinWake:
     def _from_table(self, pts, source, speed, heading):
         """The rows at pts of the steady wake of a source at `source` with this speed and
         heading: pts into its frame, the table gathered, vectors turned back to world axes."""
-        table = self._table(speed)
+        table = self._table(speed)[0]
         ex, ey = heading
         d = pts - source
         local = np.column_stack([d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey])
@@ -337,9 +365,10 @@ class KelvinWake:
         return acc
 
     def _table(self, speed):
-        """The boat-frame table of the steady wake at `speed` (all wave rows, then the foam's
-        unclipped sum if it has foam), built by the exact sums along the straight track
-        (source at the origin, heading +x) on first use."""
+        """(table, support): the boat-frame table of the steady wake at `speed` (all wave rows,
+        then the foam's unclipped sum if it has foam), built by the exact sums along the
+        straight track (source at the origin, heading +x) on first use, and its support over
+        the floors (`visible`)."""
         table = self._tables.get(speed)
         if table is None:
             e = len(self.ages)
@@ -353,15 +382,23 @@ class KelvinWake:
                 foam = self._foam(nodes, live, self._weights, pos, speeds)
                 return np.vstack([acc, foam])
 
-            table = wake_steady.BoatFrameTable(
+            grid = wake_steady.BoatFrameTable(
                 fill,
                 *self._table_box(speed),
                 self._table_spacing,
             )
-            self._tables[speed] = table
-            self.table_bytes += table.nbytes
+            # Rows: height, slope (x', y'), the horizontal displacement (x', y') before
+            # choppiness (none at choppiness 0), foam.
+            floors, pairs = [FLOOR_LENGTH, FLOOR_SLOPE, FLOOR_SLOPE], [(1, 2)]
+            if len(self._packed) == 6:
+                floors += [FLOOR_LENGTH / self.choppiness] * 2
+                pairs.append((3, 4))
+            if self.foam_decay > 0:
+                floors.append(FLOOR_FOAM)
+            table = self._tables[speed] = grid, grid.support(floors, pairs)
+            self.table_bytes += grid.nbytes
             if len(self._tables) > _STEADY_TABLES:
-                self.table_bytes -= self._tables.popitem(last=False)[1].nbytes
+                self.table_bytes -= self._tables.popitem(last=False)[1][0].nbytes
         self._tables.move_to_end(speed)
         return table
 
