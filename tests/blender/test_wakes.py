@@ -112,7 +112,7 @@ def test_a_wake_frame_depends_on_its_frame_alone(scene):
 
 
 def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypatch):
-    # Of those, the ones the wake keeps as visible (on a steady frame: not under its floors).
+    # Its visible bounds: on a steady frame, those of the pattern over its floors.
     from ocean_gerstner.core import wake
 
     ocean, boat = _scene_with_boat(scene)
@@ -121,19 +121,16 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     evaluate = wake.KelvinWake.evaluate
 
     def counting(self, points_xy, t, fields=wake.FIELDS):
-        counted.append((np.array(points_xy), self, t))
+        counted.append((len(points_xy), self.visible_bounds(t)))
         return evaluate(self, points_xy, t, fields)
 
     monkeypatch.setattr(wake.KelvinWake, "evaluate", counting)
     scene.frame_set(12)
-    ((evaluated, w, t),) = counted
-    box = w.bounds(t)
+    ((count, box),) = counted
     rest = _rest(ocean)
     inside = (rest[:, 0] >= box[0]) & (rest[:, 0] <= box[2])
     inside &= (rest[:, 1] >= box[1]) & (rest[:, 1] <= box[3])
-    in_box = rest[inside, :2].astype(np.float64)
-    np.testing.assert_array_equal(evaluated, in_box[w.visible(in_box, t)])
-    assert len(evaluated) <= inside.sum() < 0.5 * len(rest)
+    assert count == inside.sum() < 0.5 * len(rest)
 
 
 def test_a_steady_crossing_is_steady_on_every_frame_of_its_range(scene):
@@ -178,10 +175,14 @@ def test_a_turned_and_moved_ocean_gets_the_same_wake_in_its_own_axes():
         out[name] = pos, normals, foam
     (pos_w, n_w, foam_w), (pos_t, n_t, foam_t) = out["world"], out["turned"]
     assert np.abs(pos_w[:, 2]).max() > 0.01
-    np.testing.assert_allclose(pos_t[:, :2] @ rot.T, pos_w[:, :2], atol=1e-5)
-    np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=1e-5)
-    np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=1e-5)
-    np.testing.assert_allclose(foam_t, foam_w, atol=1e-5)
+    # The two oceans' blocks of the wake's visible box differ at its edges, where the wake is
+    # under its floors: it may be there in one and not in the other. Elsewhere the same.
+    np.testing.assert_allclose(pos_t[:, :2] @ rot.T, pos_w[:, :2], atol=wake.FLOOR_LENGTH)
+    np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=wake.FLOOR_LENGTH)
+    np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=wake.FLOOR_SLOPE)
+    np.testing.assert_allclose(foam_t, foam_w, atol=wake.FLOOR_FOAM)
+    same = (np.abs(pos_t[:, 2] - pos_w[:, 2]) <= 1e-5).mean()
+    assert same > 0.95
 
 
 def test_on_the_mesh_grid_the_wake_block_is_the_masked_points():

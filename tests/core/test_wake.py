@@ -373,18 +373,20 @@ def test_steady_table_equals_the_exact_sum_within_its_bound(speed, heading, radi
 
 @pytest.mark.parametrize(
     ("speed", "heading", "radius", "history", "draft"),
-    [(6.0, 30.0, 1.3, 10.0, 0.3), (U, -120.0, RADIUS, 26.0, DRAFT)],
+    [(6.0, 0.0, 1.3, 10.0, 0.3), (U, -90.0, RADIUS, 26.0, DRAFT)],
 )
 def test_a_steady_frame_leaves_out_only_what_is_under_the_floors(
     speed, heading, radius, history, draft
 ):
-    # The points `visible` drops from the bounds: the exact sum there is under every floor,
-    # and they are a good part of the bounds (the decayed flanks and the bow's far side).
+    # The points of `bounds` outside `visible_bounds`: the exact sum there is under every
+    # floor; along an axis they are a good part of the bounds (the flanks, the bow's far side;
+    # a track at 45° turns the box of the pattern's support to about `bounds` itself).
     w, t = _straight(speed, heading, radius, history, draft)
     pts = _in_bounds(w, t, 40_000, 5)
-    dropped = np.setdiff1d(np.arange(len(pts)), w.visible(pts, t))
-    assert len(dropped) > 0.3 * len(pts)
-    exact = w.evaluate(pts[dropped], t, exact=True)
+    x0, y0, x1, y1 = w.visible_bounds(t)
+    inside = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
+    assert (~inside).mean() > 0.2
+    exact = w.evaluate(pts[~inside], t, exact=True)
     d = exact["displacement"]
     worst = {
         "height": (np.abs(d[:, 2]).max(), wake.FLOOR_LENGTH),
@@ -393,7 +395,7 @@ def test_a_steady_frame_leaves_out_only_what_is_under_the_floors(
         "foam": (exact["foam"].max(), wake.FLOOR_FOAM),
     }
     for name, (value, floor) in worst.items():
-        print(f"{name}: at most {value:.2e} where dropped (floor {floor:g})")
+        print(f"{name}: at most {value:.2e} outside ({(~inside).mean():.0%}; floor {floor:g})")
         assert value < floor
     assert np.abs(w.evaluate(pts, t)["displacement"][:, 2]).max() > 100 * wake.FLOOR_LENGTH
 
@@ -412,7 +414,7 @@ def _assert_exact(w, t, seed):
     a, b = w.evaluate(pts, t), w.evaluate(pts, t, exact=True)
     for name in a:
         np.testing.assert_array_equal(a[name], b[name])
-    np.testing.assert_array_equal(w.visible(pts, t), np.arange(len(pts)))  # all in bounds
+    assert w.visible_bounds(t) == w.bounds(t)
 
 
 def test_turns_speed_changes_and_start_ups_sum_the_emissions():

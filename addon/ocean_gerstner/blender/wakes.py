@@ -8,8 +8,8 @@ of where it came from, and extended at both ends by the core's fade time so that
 range sees the path's ends fade in or out (and a steady crossing's frames are all steady, each a
 gather from one boat-frame table), read from its F-curves (animation.Track), so any frame
 renders alone. It is built once per change of the path or settings and kept. Each frame
-evaluates it only at the vertices inside `wake.bounds(t)` that `wake.visible` keeps: the cost
-follows the wake shown, not the sea.
+evaluates it only at the vertices inside `wake.visible_bounds(t)`: the cost follows the wake
+shown, not the sea.
 """
 
 import math
@@ -117,7 +117,7 @@ _grid_memo = [None, None]  # [the rest array last seen, its grid axes or None]
 def _grid_axes(rest):
     """(x (n,), y (n,)) float64 axes if `rest` (M, 3) is an n × n grid in the mesh's order
     (vertex i·n + j at (x_i, y_j), both increasing), else None. Remembered for the array the
-    updater keeps between frames, so a wake's box is two index ranges, found by bisection."""
+    updater keeps between frames, so a wake's region is two index ranges, found by bisection."""
     if _grid_memo[0] is rest:
         return _grid_memo[1]
     n = math.isqrt(len(rest))
@@ -139,10 +139,8 @@ def _grid_axes(rest):
 def add(wakes, matrix, t, rest, positions, normals, foam):
     """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
-    rest points inside each wake's bounds are looked at (on the mesh's grid a block of rows and
-    columns, found by bisection; else the points selected one by one), and of those only the
-    ones `KelvinWake.visible` keeps are evaluated and touched (the rest of a steady wake is
-    under its floors: nothing to see)."""
+    rest points inside each wake's visible bounds are evaluated and touched: on the mesh's grid
+    a block of rows and columns (views, no gather), else the points selected one by one."""
     lin = matrix[:3, :3]
     a, b = lin[:2, :2], matrix[:2, 3]
     # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
@@ -150,9 +148,15 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     plain = np.array_equal(lin, np.eye(3))
     lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     axes = _grid_axes(rest)
+    if axes is None:
+        grid = rest, positions, normals  # indexed by an index array
+    else:
+        n = len(axes[0])
+        grid = rest.reshape(n, n, 3), positions.reshape(n, n, 3), normals.reshape(n, n, 3)
+    rest_v, pos_v, normals_v = grid
     foam_out = None
     for built in wakes:
-        box = built.bounds(t)
+        box = built.visible_bounds(t)
         if box is None:
             continue
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
@@ -160,13 +164,14 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         lo, hi = local.min(axis=0), local.max(axis=0)
         if axes is None:
             xy = rest[:, :2]
-            near = np.flatnonzero(
+            inside = np.flatnonzero(
                 (xy[:, 0] >= lo[0])
                 & (xy[:, 0] <= hi[0])
                 & (xy[:, 1] >= lo[1])
                 & (xy[:, 1] <= hi[1])
             )
-            xy = rest[near, :2].astype(np.float64)
+            if not inside.size:
+                continue
         else:
             (i0, j0), (i1, j1) = (
                 [
@@ -175,32 +180,29 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
                 ]
                 for bounds, side in ((lo, "left"), (hi, "right"))
             )
-            n = len(axes[0])
-            near = (np.arange(i0, i1)[:, None] * n + np.arange(j0, j1)).ravel()
-            xy = np.empty((i1 - i0, j1 - j0, 2))  # from the axes: no gather
-            xy[..., 0], xy[..., 1] = axes[0][i0:i1, None], axes[1][None, j0:j1]
-            xy = xy.reshape(-1, 2)
-        xy = (xy if plain else _times(a, xy)) + b
-        keep = built.visible(xy, t)
-        if not keep.size:
-            continue
-        near, xy = near[keep], xy[keep]
+            if i1 <= i0 or j1 <= j0:
+                continue
+            inside = slice(i0, i1), slice(j0, j1)
+        block = rest_v[inside]
+        xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate(xy, t, fields)
+        f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
         shift, grad = f["displacement"], f["gradient"]
         if not plain:
             shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
-        positions[near] += shift.astype(np.float32)
+        pos_v[inside] += shift.astype(np.float32, copy=False).reshape(*shape, 3)
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        nv = normals[near]
-        nv[:, :2] -= nv[:, 2:] * grad.astype(np.float32)
-        nv /= np.sqrt(np.einsum("ij,ij->i", nv, nv))[:, None]
-        normals[near] = nv
+        slope = grad.astype(np.float32, copy=False).reshape(*shape, 2)
+        nv = normals_v[inside]
+        nv[..., :2] -= nv[..., 2:] * slope
+        nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
+        normals_v[inside] = nv
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()
-            foam_out[near] = np.maximum(foam_out[near], f["foam"])
+            foam_v = foam_out if axes is None else foam_out.reshape(n, n)
+            foam_v[inside] = np.maximum(foam_v[inside], f["foam"].reshape(shape))
     return foam if foam_out is None else foam_out
 
 

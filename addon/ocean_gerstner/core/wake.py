@@ -39,8 +39,8 @@ _STEADY_TOL of the shortest wave that matters, `wake_steady.shortest_wave`) and 
 the path's ends, the wake and its foam are a fixed pattern in the source's frame: tabulated once
 per speed by the same sums (`wake_steady.BoatFrameTable`), a frame gathers them bilinearly at
 the points, at a cost of the points alone. That pattern's envelope decays away from the track
-(outside Kelvin's wedge, beyond the bow wave) before the rings' reach: `visible` leaves out
-the points where the table holds only values under the FLOOR_* constants. Any other frame
+(outside Kelvin's wedge, beyond the bow wave) before the rings' reach: `visible_bounds`
+leaves out the box where the table holds only values under the FLOOR_* constants. Any other frame
 (turns, speed changes, the start-up within the history) sums the emissions;
 `evaluate(..., exact=True)` always does.
 
@@ -74,7 +74,7 @@ _GRADED_AGES = 12  # extra ages of the graded start: step/16 growing by 1.3 up t
 # its ring by δ, a phase error of 2π·δ/λ ≤ 1 % of any wave's amplitude down to λ_s.
 _STEADY_TOL = 0.01 / (2.0 * math.pi)
 _STEADY_TABLES = 2  # boat-frame tables kept (one per speed; least recently used dropped)
-# What a steady frame leaves out (`visible`): heights and horizontal displacements under
+# What a steady frame leaves out (`visible_bounds`): heights and horizontal displacements under
 # 0.1 mm, slopes under 1e-4 (a normal turned by 0.006°), foam under 1e-3 (a quarter of an 8-bit
 # colour step): nothing a render shows.
 FLOOR_LENGTH, FLOOR_SLOPE, FLOOR_FOAM = 1e-4, 1e-4, 1e-3
@@ -255,26 +255,31 @@ class KelvinWake:
         lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
-    def visible(self, points_xy, t):
-        """Indices of the points (M, 2) where the wake at time t may reach a floor
-        (FLOOR_LENGTH for heights and horizontal displacements, FLOOR_SLOPE for slopes,
-        FLOOR_FOAM for foam; vectors by their magnitude): on a steady frame those inside its
-        table's support over the floors (below them elsewhere), on any other frame those
-        inside `bounds` (zero elsewhere). Builds the steady table on first use."""
-        pts, t = checks.points(points_xy), checks.time(t)
-        live, weights, pos, _ = self._emissions(t)
-        steady = self._steady(live, weights, pos) if live.size else None
+    def visible_bounds(self, t):
+        """Like `bounds`, but on a steady frame the smaller box outside which every field is
+        below its floor (FLOOR_LENGTH for heights and horizontal displacements, FLOOR_SLOPE
+        for slopes, FLOOR_FOAM for foam; vectors by their magnitude): the box of its table's
+        nodes at or over a floor, turned with the source's heading, within `bounds`. Builds
+        the steady table on first use."""
+        box = self.bounds(t)
+        live, weights, pos, _ = self._emissions(checks.time(t))
+        steady = None if box is None else self._steady(live, weights, pos)
         if steady is None:
-            box = self.bounds(t)
-            return np.zeros(0, np.intp) if box is None else _in_box(pts, box[:2], box[2:])
+            return box
         speed, (ex, ey) = steady
         support = self._table(speed)[1]
         if support is None:
-            return np.zeros(0, np.intp)
-        d = pts - pos[0]
-        return np.flatnonzero(
-            support.contains(d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey)
-        )
+            return None
+        x_lo, x_hi, y_max = support
+        along = np.array([x_lo, x_hi, x_lo, x_hi])
+        across = np.array([-y_max, -y_max, y_max, y_max])
+        x = pos[0, 0] + along * ex - across * ey
+        y = pos[0, 1] + along * ey + across * ex
+        lo = max(box[0], x.min()), max(box[1], y.min())  # both boxes hold all over a floor
+        hi = min(box[2], x.max()), min(box[3], y.max())
+        if lo[0] > hi[0] or lo[1] > hi[1]:
+            return None
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
     def steady(self, t):
         """(speed m/s, heading unit (2,)) if the frame at t is steady (every emission on a
@@ -306,7 +311,8 @@ class KelvinWake:
         """The wake at world points (M, 2) and time t (s): "displacement" (M, 3) m (horizontal
         × choppiness), "gradient" (M, 2) of the height, "normal" (M, 3) unit normal of the
         wake's height field alone, "foam" (M,) in [0, 1]. Steady frames gather them from a
-        boat-frame table (see `steady`) unless `exact`."""
+        boat-frame table (see `steady`) unless `exact`, in its float32 (what a mesh takes);
+        the exact sums are float64."""
         fields = checks.fields(fields, FIELDS)
         pts, t = checks.points(points_xy), checks.time(t)
         m = len(pts)
@@ -358,6 +364,7 @@ class KelvinWake:
         d = pts - source
         local = np.column_stack([d[:, 0] * ex + d[:, 1] * ey, d[:, 1] * ex - d[:, 0] * ey])
         acc = table(local)
+        ex, ey = np.float32(ex), np.float32(ey)  # the table's float32 (NumPy 2 would upcast)
         for r in range(1, len(self._packed) - 1, 2):  # (x', y') pairs of the waves → (x, y)
             along, across = acc[r].copy(), acc[r + 1]
             acc[r] = along * ex - across * ey
@@ -368,7 +375,7 @@ class KelvinWake:
         """(table, support): the boat-frame table of the steady wake at `speed` (all wave rows,
         then the foam's unclipped sum if it has foam), built by the exact sums along the
         straight track (source at the origin, heading +x) on first use, and its support over
-        the floors (`visible`)."""
+        the floors (`visible_bounds`)."""
         table = self._tables.get(speed)
         if table is None:
             e = len(self.ages)

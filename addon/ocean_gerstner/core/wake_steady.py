@@ -65,24 +65,24 @@ class BoatFrameTable:
         self._offsets = np.array([0, self.ny, 1, self.ny + 1])
 
     def support(self, floors, pairs):
-        """The Support outside which every row's gather stays below its floor, `floors` (R,);
-        rows in `pairs` ((x' row, y' row), ...) are vectors, whose magnitude meets the floor
-        (turning them to world axes keeps it). None if no node reaches a floor."""
+        """(x_lo, x_hi, y_max): the boat-frame box outside which every row's gather stays below
+        its floor, `floors` (R,): the box of the nodes where some row reaches its floor, one
+        node wider (a bilinear gather is a convex combination of its 4 corner nodes, so it is
+        below a floor where all 4 are). Rows in `pairs` ((x' row, y' row), ...) are vectors:
+        their magnitude meets the floor (turning them to world axes keeps it). None if no node
+        reaches a floor."""
         size = np.abs(self._table)
         for a, b in pairs:
             size[:, a] = size[:, b] = np.hypot(self._table[:, a], self._table[:, b])
-        above = (size >= np.asarray(floors, dtype=np.float32)).any(axis=1).reshape(self.nx, -1)
+        above = (size >= np.asarray(floors, dtype=np.float32)).any(axis=1)
         if not above.any():
             return None
-        # The highest node over a floor per x' column (−1: none). A gather between columns i
-        # and i + 1 is a convex combination of 4 nodes there, so it is below the floors
-        # beyond one node past the higher of the two columns' highest.
-        top = np.where(above.any(axis=1), self.ny - 1 - np.argmax(above[:, ::-1], axis=1), -1)
-        cells = np.maximum(top[:-1], top[1:])
-        return Support(self.x_lo, self.h, np.where(cells >= 0, (cells + 1) * self.h, -1.0))
+        i, j = np.divmod(np.flatnonzero(above), self.ny)
+        x_lo = self.x_lo + (i.min() - 1) * self.h
+        return x_lo, self.x_lo + (i.max() + 1) * self.h, (j.max() + 1) * self.h
 
     def __call__(self, local):
-        """(R, M) float64 fields at boat-frame points `local` (M, 2)."""
+        """(R, M) float32 fields at boat-frame points `local` (M, 2)."""
         u = np.clip((local[:, 0] - self.x_lo) / self.h, 0, self.nx - 1)
         v = np.minimum(np.abs(local[:, 1]) / self.h, self.ny - 1)
         i = np.minimum(np.floor(u), self.nx - 2)
@@ -99,20 +99,4 @@ class BoatFrameTable:
         for row in ODD_ROWS:
             if row < self.rows:
                 out[row] *= sign
-        return out.astype(np.float64)
-
-
-class Support:
-    """Where a steady wake's table may reach its floors, in the boat frame: at the points
-    (x', y') with |y'| ≤ reach[c], c the cell of x' (x_lo + c·h ≤ x' < x_lo + (c + 1)·h); at
-    no point of a cell of reach < 0, nor outside the cells."""
-
-    def __init__(self, x_lo, h, reach):
-        self.x_lo, self.h, self.reach = x_lo, h, reach
-        self._padded = np.concatenate([[-1.0], reach, [-1.0]])  # x' beyond the cells: none
-
-    def contains(self, along, across):
-        """Boolean (M,): the points (x' = along, y' = across) that may reach a floor."""
-        c = np.floor((along - self.x_lo) / self.h)
-        np.clip(c, -1, len(self.reach), out=c)
-        return np.abs(across) <= self._padded[c.astype(np.intp) + 1]
+        return out
