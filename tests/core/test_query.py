@@ -209,7 +209,8 @@ def test_summed_surfaces_add():
 @pytest.mark.parametrize("wavelength", [4.0, 13.0])
 def test_a_band_limited_fft_surface_is_the_sum_of_its_long_waves(wavelength):
     """Against the mode-by-mode sum of only the modes with |k| ≤ 2π/wavelength: displacement,
-    and its derivatives by central differences of that sum."""
+    and its derivatives by central differences of that sum; to 1 µm and 1e-6, as a band sums
+    in single precision (hulls sample it to 0.1 mm)."""
     ocean = FFTOcean(CHOPPY)
     k_max = 2 * math.pi / wavelength
     band = query.band_limited(ocean, k_max)
@@ -218,7 +219,7 @@ def test_a_band_limited_fft_surface_is_the_sum_of_its_long_waves(wavelength):
     forward = _fft_forward(ocean, 3.0, k_max)
     pts = np.random.default_rng(8).uniform(-300, 300, (40, 2))
     d, jac = band.displacement_and_jacobian(pts, 3.0)
-    np.testing.assert_allclose(d, forward(pts), atol=1e-10)
+    np.testing.assert_allclose(d, forward(pts), atol=1e-6)
     h = 1e-4
     for j, e in enumerate(np.eye(2) * h):
         slope = (forward(pts + e) - forward(pts - e)) / (2 * h)

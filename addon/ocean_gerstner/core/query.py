@@ -38,6 +38,9 @@ _CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves)
 _FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
 DEFAULT_MEMORY_BUDGET = 2**30  # bytes an FFTSurface may hold
 _BANDS_KEPT = 4  # band-limited copies kept per surface (one per footprint size in use)
+# A band-limited surface sums in single precision: ~1e-7 of a sea of metres, under 1 µm, for
+# hulls that sample it to 0.1 mm; half the memory traffic of a hull's solve, its main cost.
+_BAND_COMPLEX = np.complex64
 
 
 @runtime_checkable
@@ -132,10 +135,12 @@ class FFTSurface:
     matrix-vector product per field (N = resolution): ~0.3 ms for the 8 fields at N = 256, plus
     ~3 ms per time for the coefficients. A query of a hull's 5 points (4 evaluations) costs
     about one FFT frame of the tile; for thousands of points the grid is cheaper, at the error
-    above. With `k_max` (rad/m) only the modes of |k| ≤ k_max are summed (`band_limited`)."""
+    above. With `k_max` (rad/m) only the modes of |k| ≤ k_max are summed (`band_limited`), in
+    single precision (errs by < 1 µm)."""
 
     def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET, k_max=math.inf):
         n, half = ocean.resolution, ocean.resolution // 2
+        self._complex = np.complex128 if math.isinf(k_max) else _BAND_COMPLEX
         dk = 2.0 * np.pi / ocean.tile_size
         if not k_max > 0:
             raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
@@ -207,7 +212,7 @@ class FFTSurface:
             coefficients = m * spectrum.T[:, None, :]
             if len(self._cached) >= 2:
                 self._cached.pop(next(iter(self._cached)))
-            self._cached[key] = coefficients.reshape(len(m), -1)
+            self._cached[key] = coefficients.reshape(len(m), -1).astype(self._complex)
         return self._cached[key]
 
     def _sum(self, pts, coefficients):
@@ -220,6 +225,7 @@ class FFTSurface:
             p = pts[s : s + block]
             ey = np.exp(1j * phase.wrapped(np.outer(p[:, 1], self._my) * self._dk))
             ex = np.exp(1j * phase.wrapped(np.outer(p[:, 0], self._mx) * self._dk))
+            ey, ex = ey.astype(self._complex), ex.astype(self._complex)
             rows = (ey @ coefficients).reshape(len(p), f, n)
             out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
