@@ -197,7 +197,8 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         nv = normals_v[inside]
         nv[..., :2] -= nv[..., 2:] * slope
         nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
-        normals_v[inside] = nv
+        if axes is None:  # a gathered copy (the grid's block is a view, already written)
+            normals_v[inside] = nv
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()
