@@ -170,27 +170,37 @@ def wake_cost(quick=False, log=print):
     timed (the switch itself tags the depsgraph, which playback never does). Stepping one
     frame per state in turn, as this bench did before, measured no playback: each floating
     frame then met the response's past planes of frames never played and fitted 1.5–2 new
-    ones, where playback fits one. Also the median of the wake's own step
-    (`blender.wakes.add`, timed inside those frames: on a loaded machine the difference of
-    frame medians is noisier than it). Needs the bpy wheel (None without it)."""
+    ones, where playback fits one. Also the medians of the floating handler's step
+    (`blender.floating.update_scene`) and of the wake's (`blender.wakes.add`), timed inside
+    those frames: on a loaded machine the difference of frame medians is noisier than they
+    are. Needs the bpy wheel (None without it)."""
     try:
         import bpy  # noqa: F401  (the bench's Blender part needs the wheel)
     except ImportError:
         return None
+    from ocean_gerstner.blender import floating as blender_floating
     from ocean_gerstner.blender import wakes as blender_wakes
 
     rounds = 4 if quick else 20
     rows = []
-    add, add_ms, timing = blender_wakes.add, [], [False]
+    timing = [None]  # (floats, wakes) of the state whose frame is being timed
+    # The handlers look these up at each call: timed in place, in the states they work in.
+    steps = {"float step": (blender_floating, "update_scene"), "wake step": (blender_wakes, "add")}
+    originals = {name: getattr(module, attr) for name, (module, attr) in steps.items()}
+    step_ms = {name: [] for name in steps}
 
-    def timed_add(*args):
-        start = time.perf_counter()
-        out = add(*args)
-        if timing[0]:
-            add_ms.append(1e3 * (time.perf_counter() - start))
-        return out
+    def timed(name):
+        def step(*args):
+            start = time.perf_counter()
+            out = originals[name](*args)
+            if timing[0] is not None and timing[0][name == "wake step"]:
+                step_ms[name].append(1e3 * (time.perf_counter() - start))
+            return out
 
-    blender_wakes.add = timed_add  # the surface hook looks it up at each call
+        return step
+
+    for name, (module, attr) in steps.items():
+        setattr(module, attr, timed(name))
     try:
         for history, radius in SETTINGS:
             scene, _, boat = _boat_scene(history, radius)
@@ -202,21 +212,23 @@ def wake_cost(quick=False, log=print):
                     name, floats, wakes_on = STATES[s]
                     boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
                     for j in range(RUN + 1):
-                        timing[0] = i > 0 and j > 0
+                        timing[0] = (floats, wakes_on) if i > 0 and j > 0 else None
                         start = time.perf_counter()
                         scene.frame_set(cursors[s])
-                        if timing[0]:
+                        if timing[0] is not None:
                             samples[name].append(time.perf_counter() - start)
                         cursors[s] += 1
-                timing[0] = False
+                timing[0] = None
             ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
-            ms["wake step"] = float(np.median(add_ms))
-            add_ms.clear()
+            for step, v in step_ms.items():
+                ms[step] = float(np.median(v))
+                v.clear()
             row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
             rows.append(row)
             log(" ".join(wake_table([row])[-1:]))
     finally:
-        blender_wakes.add = add
+        for name, (module, attr) in steps.items():
+            setattr(module, attr, originals[name])
     return rows
 
 
@@ -224,8 +236,9 @@ def wake_table(rows):
     """Markdown table of wake_cost's rows."""
     lines = [
         "| wake history, radius | ocean alone | + floating boat | + its wake | wake / frame "
-        "| boat (float + wake) / frame | wake step | wake step / frame |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| boat (float + wake) / frame | wake step | wake step / frame | float step "
+        "| (float + wake step) / frame |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         alone, floats, wake_ms = (r["ms"][name] for name, _, _ in STATES)
@@ -236,6 +249,11 @@ def wake_table(rows):
         )
         step = r["ms"].get("wake step")  # absent from rows measured before it was timed
         lines[-1] += f" {step:.1f} ms | {step / alone:.0%} |" if step is not None else " | |"
+        afloat = r["ms"].get("float step")  # the same
+        if afloat is None:
+            lines[-1] += " | |"
+        else:
+            lines[-1] += f" {afloat:.1f} ms | {(afloat + step) / alone:.0%} |"
     return lines
 
 

@@ -353,10 +353,14 @@ def wake_section(rows):
         "`scene.frame_set` of a 256² FFT ocean (256² vertices over 200 m, moderate_sea) with a",
         "box boat crossing it at 5 m/s on a 500-frame path (Wake History before the first frame",
         "included): the ocean alone, the boat floating on it (Float on Ocean), and floating and",
-        "leaving its wake. One frame of each in turn per round, a new frame each time, the wake",
-        f"built beforehand; medians over {rows[0]['rounds']} rounds. “wake / frame” is what the",
-        "wake adds over the floating boat, “boat / frame” what floating and wake add together,",
-        "both as a fraction of the ocean alone. Issue 12's target: ≤ 20 %.",
+        "leaving its wake. Playback: each state plays its own consecutive frames, "
+        f"{bench_floating.RUN} at a",
+        "time, the states in turn, the wake built beforehand; medians over "
+        f"{rows[0]['rounds']} rounds. “wake /",
+        "frame” is what the wake adds over the floating boat, “boat / frame” what floating and",
+        "wake add together, both as a fraction of the ocean alone; the steps are the floating",
+        "handler and the wake's addition timed inside those frames (steadier under load than a",
+        "difference of frame medians). Issue 12's target: ≤ 20 %.",
         "",
         *bench_floating.wake_table(rows),
     ]
