@@ -140,10 +140,10 @@ class FFTSurface:
 
     def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET, k_max=math.inf):
         n, half = ocean.resolution, ocean.resolution // 2
-        self._complex = np.complex128 if math.isinf(k_max) else _BAND_COMPLEX
         dk = 2.0 * np.pi / ocean.tile_size
         if not k_max > 0:
             raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
+        self._complex = np.complex128 if math.isinf(k_max) else _BAND_COMPLEX
         # Band-limited: only the lattice's rows and columns that reach |k| ≤ k_max are summed
         # (the separable sum needs a rectangle; the modes beyond k_max inside it are zeroed).
         mx = np.fft.fftfreq(n, 1.0 / n)  # row m holds kx = mx[m]·dk
@@ -212,7 +212,7 @@ class FFTSurface:
             coefficients = m * spectrum.T[:, None, :]
             if len(self._cached) >= 2:
                 self._cached.pop(next(iter(self._cached)))
-            self._cached[key] = coefficients.reshape(len(m), -1).astype(self._complex)
+            self._cached[key] = coefficients.reshape(len(m), -1).astype(self._complex, copy=False)
         return self._cached[key]
 
     def _sum(self, pts, coefficients):
@@ -225,7 +225,7 @@ class FFTSurface:
             p = pts[s : s + block]
             ey = np.exp(1j * phase.wrapped(np.outer(p[:, 1], self._my) * self._dk))
             ex = np.exp(1j * phase.wrapped(np.outer(p[:, 0], self._mx) * self._dk))
-            ey, ex = ey.astype(self._complex), ex.astype(self._complex)
+            ey, ex = ey.astype(self._complex, copy=False), ex.astype(self._complex, copy=False)
             rows = (ey @ coefficients).reshape(len(p), f, n)
             out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
