@@ -64,6 +64,8 @@ class WorldSurface:
         self._b = m[:2, 3]
         self.base = float(m[2, 3])
         self._bands = {}
+        # Unrotated, unscaled (the usual): local vectors are world vectors, no products per call.
+        self._plain = np.array_equal(lin, np.eye(3))
 
     def band_limited(self, k_max):
         """This surface without its waves of world |k| > k_max (core.query.band_limited), kept
@@ -83,18 +85,21 @@ class WorldSurface:
 
     def local(self, points_xy):
         """Local xy (M, 2) of world xy (M, 2)."""
-        return (np.asarray(points_xy, dtype=np.float64) - self._b) @ self._a_inv.T
+        local = np.asarray(points_xy, dtype=np.float64) - self._b
+        return local if self._plain else local @ self._a_inv.T
 
     def ocean_time(self, t):
         return self.speed * t + self.offset
 
     def displacement_and_jacobian(self, points_xy, t):
         d, g = self.surface.displacement_and_jacobian(self.local(points_xy), self.ocean_time(t))
+        if self._plain:
+            return d, g
         return d @ self.linear.T, np.einsum("ik,pkm,mj->pij", self.linear, g, self._a_inv)
 
     def velocity(self, points_xy, t):
         v = self.surface.velocity(self.local(points_xy), self.ocean_time(t))
-        return (v @ self.linear.T) * self.speed  # per scene second
+        return (v if self._plain else v @ self.linear.T) * self.speed  # per scene second
 
 
 _worlds = {}  # (local surface, transform, clock) -> its WorldSurface, the last few kept

@@ -181,7 +181,7 @@ class FFTSurface:
         )
         self._jac_multipliers = np.ascontiguousarray(jac.transpose(2, 0, 1))
         self._vel_multipliers = np.ascontiguousarray(self._jac_multipliers[:, :3])
-        self._mx, self._my, self._dk = mx[rows], np.arange(half, dtype=np.float64), dk
+        self._mx_dk, self._my_dk = mx[rows] * dk, np.arange(half, dtype=np.float64) * dk
         self.period = ocean.tile_size
         self.ocean = ocean
         self._k_top = float(k[weight > 0].max(initial=0.0))  # the shortest wave summed
@@ -217,15 +217,18 @@ class FFTSurface:
 
     def _sum(self, pts, coefficients):
         """Re Σ_m,n C_f[n, m]·e^{i(mx_m·x + my_n·y)·dk} for each field f: (M, F)."""
-        n = len(self._mx)
+        n = len(self._mx_dk)
         f = coefficients.shape[1] // n
         out = np.empty((len(pts), f))
         block = max(1, _FFT_BLOCK_BYTES // (16 * f * n))
         for s in range(0, len(pts), block):
             p = pts[s : s + block]
-            ey = np.exp(1j * phase.wrapped(np.outer(p[:, 1], self._my) * self._dk))
-            ex = np.exp(1j * phase.wrapped(np.outer(p[:, 0], self._mx) * self._dk))
-            ey, ex = ey.astype(self._complex, copy=False), ex.astype(self._complex, copy=False)
+            ey = np.exp(1j * phase.wrapped(p[:, 1:] * self._my_dk)).astype(
+                self._complex, copy=False
+            )
+            ex = np.exp(1j * phase.wrapped(p[:, :1] * self._mx_dk)).astype(
+                self._complex, copy=False
+            )
             rows = (ey @ coefficients).reshape(len(p), f, n)
             out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
