@@ -112,6 +112,7 @@ def test_a_wake_frame_depends_on_its_frame_alone(scene):
 
 
 def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypatch):
+    # Its visible bounds: on a steady frame, those of the pattern over its floors.
     from ocean_gerstner.core import wake
 
     ocean, boat = _scene_with_boat(scene)
@@ -120,7 +121,7 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     evaluate = wake.KelvinWake.evaluate
 
     def counting(self, points_xy, t, fields=wake.FIELDS):
-        counted.append((len(points_xy), self.bounds(t)))
+        counted.append((len(points_xy), self.visible_bounds(t)))
         return evaluate(self, points_xy, t, fields)
 
     monkeypatch.setattr(wake.KelvinWake, "evaluate", counting)
@@ -174,10 +175,14 @@ def test_a_turned_and_moved_ocean_gets_the_same_wake_in_its_own_axes():
         out[name] = pos, normals, foam
     (pos_w, n_w, foam_w), (pos_t, n_t, foam_t) = out["world"], out["turned"]
     assert np.abs(pos_w[:, 2]).max() > 0.01
-    np.testing.assert_allclose(pos_t[:, :2] @ rot.T, pos_w[:, :2], atol=1e-5)
-    np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=1e-5)
-    np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=1e-5)
-    np.testing.assert_allclose(foam_t, foam_w, atol=1e-5)
+    # The two oceans' blocks of the wake's visible box differ at its edges, where the wake is
+    # under its floors: it may be there in one and not in the other. Elsewhere the same.
+    np.testing.assert_allclose(pos_t[:, :2] @ rot.T, pos_w[:, :2], atol=wake.FLOOR_LENGTH)
+    np.testing.assert_allclose(pos_t[:, 2], pos_w[:, 2], atol=wake.FLOOR_LENGTH)
+    np.testing.assert_allclose(n_t[:, :2] @ rot.T, n_w[:, :2], atol=wake.FLOOR_SLOPE)
+    np.testing.assert_allclose(foam_t, foam_w, atol=wake.FLOOR_FOAM)
+    same = (np.abs(pos_t[:, 2] - pos_w[:, 2]) <= 1e-5).mean()
+    assert same > 0.95
 
 
 def test_on_the_mesh_grid_the_wake_block_is_the_masked_points():

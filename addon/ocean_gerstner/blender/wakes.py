@@ -7,9 +7,9 @@ wake was switched on), started `wake_history` earlier so the first frame already
 of where it came from, and extended at both ends by the core's fade time so that no frame of the
 range sees the path's ends fade in or out (and a steady crossing's frames are all steady, each a
 gather from one boat-frame table), read from its F-curves (animation.Track), so any frame
-renders alone. It
-is built once per change of the path or settings and kept. Each frame evaluates it only at the
-vertices inside `wake.bounds(t)`: the cost follows the wake shown, not the sea.
+renders alone. It is built once per change of the path or settings and kept. Each frame
+evaluates it only at the vertices inside `wake.visible_bounds(t)`: the cost follows the wake
+shown, not the sea.
 """
 
 import math
@@ -139,8 +139,8 @@ def _grid_axes(rest):
 def add(wakes, matrix, t, rest, positions, normals, foam):
     """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
-    rest points inside each wake's bounds are evaluated and touched: on the mesh's grid a block
-    of rows and columns (views, no gather), else the points selected one by one."""
+    rest points inside each wake's visible bounds are evaluated and touched: on the mesh's grid
+    a block of rows and columns (views, no gather), else the points selected one by one."""
     lin = matrix[:3, :3]
     a, b = lin[:2, :2], matrix[:2, 3]
     # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
@@ -156,7 +156,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     rest_v, pos_v, normals_v = grid
     foam_out = None
     for built in wakes:
-        box = built.bounds(t)
+        box = built.visible_bounds(t)
         if box is None:
             continue
         corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
@@ -190,14 +190,15 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         shift, grad = f["displacement"], f["gradient"]
         if not plain:
             shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
-        pos_v[inside] += shift.astype(np.float32).reshape(*shape, 3)
+        pos_v[inside] += shift.astype(np.float32, copy=False).reshape(*shape, 3)
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        slope = grad.astype(np.float32).reshape(*shape, 2)
+        slope = grad.astype(np.float32, copy=False).reshape(*shape, 2)
         nv = normals_v[inside]
         nv[..., :2] -= nv[..., 2:] * slope
         nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
-        normals_v[inside] = nv
+        if axes is None:  # a gathered copy (the grid's block is a view, already written)
+            normals_v[inside] = nv
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()

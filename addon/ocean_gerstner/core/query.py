@@ -38,6 +38,9 @@ _CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves)
 _FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
 DEFAULT_MEMORY_BUDGET = 2**30  # bytes an FFTSurface may hold
 _BANDS_KEPT = 4  # band-limited copies kept per surface (one per footprint size in use)
+# A band-limited surface sums in single precision: ~1e-7 of a sea of metres, under 1 µm, for
+# hulls that sample it to 0.1 mm; half the memory traffic of a hull's solve, its main cost.
+_BAND_COMPLEX = np.complex64
 
 
 @runtime_checkable
@@ -132,13 +135,15 @@ class FFTSurface:
     matrix-vector product per field (N = resolution): ~0.3 ms for the 8 fields at N = 256, plus
     ~3 ms per time for the coefficients. A query of a hull's 5 points (4 evaluations) costs
     about one FFT frame of the tile; for thousands of points the grid is cheaper, at the error
-    above. With `k_max` (rad/m) only the modes of |k| ≤ k_max are summed (`band_limited`)."""
+    above. With `k_max` (rad/m) only the modes of |k| ≤ k_max are summed (`band_limited`), in
+    single precision (errs by < 1 µm)."""
 
     def __init__(self, ocean, memory_budget=DEFAULT_MEMORY_BUDGET, k_max=math.inf):
         n, half = ocean.resolution, ocean.resolution // 2
         dk = 2.0 * np.pi / ocean.tile_size
         if not k_max > 0:
             raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
+        self._complex = np.complex128 if math.isinf(k_max) else _BAND_COMPLEX
         # Band-limited: only the lattice's rows and columns that reach |k| ≤ k_max are summed
         # (the separable sum needs a rectangle; the modes beyond k_max inside it are zeroed).
         mx = np.fft.fftfreq(n, 1.0 / n)  # row m holds kx = mx[m]·dk
@@ -160,6 +165,10 @@ class FFTSurface:
         self._a = weight * (h0 + h0_mirror_conj)
         self._b = weight * (-1j * (h0 - h0_mirror_conj))
         self._omega = omega
+        # ω depends on |k| alone, which the lattice repeats (~5× on a 256² tile): cos ωt and
+        # sin ωt once per distinct ω.
+        self._omega_distinct, inverse = np.unique(omega, return_inverse=True)
+        self._omega_index = inverse.reshape(omega.shape)
         safe = np.where(k > 0, k, 1.0)
         lam = ocean.params.choppiness
         ux, uy = 1j * kx / safe * (k > 0), 1j * ky / safe * (k > 0)
@@ -172,7 +181,7 @@ class FFTSurface:
         )
         self._jac_multipliers = np.ascontiguousarray(jac.transpose(2, 0, 1))
         self._vel_multipliers = np.ascontiguousarray(self._jac_multipliers[:, :3])
-        self._mx, self._my, self._dk = mx[rows], np.arange(half, dtype=np.float64), dk
+        self._mx_dk, self._my_dk = mx[rows] * dk, np.arange(half, dtype=np.float64) * dk
         self.period = ocean.tile_size
         self.ocean = ocean
         self._k_top = float(k[weight > 0].max(initial=0.0))  # the shortest wave summed
@@ -194,8 +203,8 @@ class FFTSurface:
         """[ky, field·kx] matrix of multiplier × h̃(k, t) ("jac") or × ∂h̃/∂t ("vel")."""
         key = (kind, t)
         if key not in self._cached:
-            theta = phase.wrapped(self._omega * t)
-            c, s = np.cos(theta), np.sin(theta)
+            theta = phase.wrapped(self._omega_distinct * t)
+            c, s = np.cos(theta).take(self._omega_index), np.sin(theta).take(self._omega_index)
             if kind == "vel":
                 spectrum, m = self._omega * (self._b * c - self._a * s), self._vel_multipliers
             else:
@@ -203,19 +212,23 @@ class FFTSurface:
             coefficients = m * spectrum.T[:, None, :]
             if len(self._cached) >= 2:
                 self._cached.pop(next(iter(self._cached)))
-            self._cached[key] = coefficients.reshape(len(m), -1)
+            self._cached[key] = coefficients.reshape(len(m), -1).astype(self._complex, copy=False)
         return self._cached[key]
 
     def _sum(self, pts, coefficients):
         """Re Σ_m,n C_f[n, m]·e^{i(mx_m·x + my_n·y)·dk} for each field f: (M, F)."""
-        n = len(self._mx)
+        n = len(self._mx_dk)
         f = coefficients.shape[1] // n
         out = np.empty((len(pts), f))
         block = max(1, _FFT_BLOCK_BYTES // (16 * f * n))
         for s in range(0, len(pts), block):
             p = pts[s : s + block]
-            ey = np.exp(1j * phase.wrapped(np.outer(p[:, 1], self._my) * self._dk))
-            ex = np.exp(1j * phase.wrapped(np.outer(p[:, 0], self._mx) * self._dk))
+            ey = np.exp(1j * phase.wrapped(p[:, 1:] * self._my_dk)).astype(
+                self._complex, copy=False
+            )
+            ex = np.exp(1j * phase.wrapped(p[:, :1] * self._mx_dk)).astype(
+                self._complex, copy=False
+            )
             rows = (ey @ coefficients).reshape(len(p), f, n)
             out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
@@ -265,12 +278,15 @@ class SurfaceSum:
 # The report's set carries its four waves in WaveSet's columns (ReportWaves' docstring).
 ADAPTERS = {WaveSet: WaveSetSurface, ReportWaves: WaveSetSurface, FFTOcean: FFTSurface}
 _adapted = weakref.WeakKeyDictionary()  # model -> its adapter, built once per model
+# Classes whose instances passed the Protocol check: isinstance on a runtime Protocol inspects
+# every member each time (~20 µs), several times per floating object and frame.
+_surface_types = set()
 
 
 def as_surface(model):
-    """`model` as a Surface: itself if it provides the protocol, else its adapter (built once
-    per model object and reused while the model lives)."""
-    if isinstance(model, Surface):
+    """`model` as a Surface: its adapter if its class has one (built once per model object
+    and reused while the model lives), else itself if it provides the protocol."""
+    if type(model) in _surface_types:
         return model
     for cls, adapter in ADAPTERS.items():
         if isinstance(model, cls):
@@ -278,6 +294,9 @@ def as_surface(model):
             if surface is None:
                 _adapted[model] = surface = adapter(model)
             return surface
+    if isinstance(model, Surface):
+        _surface_types.add(type(model))
+        return model
     raise ValueError(
         f"model = {type(model).__name__} is not a Surface (displacement_and_jacobian, velocity, "
         f"period) and has no adapter; adapters exist for {', '.join(c.__name__ for c in ADAPTERS)}"
@@ -338,6 +357,27 @@ def query(
     surface = as_surface(model)
     p, t = checks.points(points_xy), checks.time(t)
     _check_solver(tolerance, max_iterations)
+    x, disp, jac, res, iterations, offset = _solve(surface, p, t, tolerance, max_iterations)
+    det = (1.0 + jac[:, 0, 0]) * (1.0 + jac[:, 1, 1]) - jac[:, 0, 1] * jac[:, 1, 0]
+    tx = np.stack([1.0 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
+    ty = np.stack([jac[:, 0, 1], 1.0 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
+    n = np.cross(tx, ty)
+    return SurfaceQuery(
+        height=disp[:, 2].copy(),
+        rest=x + offset,
+        displacement=disp,
+        normal=unit_vectors(n[:, 0], n[:, 1], n[:, 2]),
+        velocity=surface.velocity(x, t) if velocity else None,
+        jacobian=det,
+        residual=res,
+        converged=res <= tolerance,
+        iterations=iterations,
+    )
+
+
+def _solve(surface, p, t, tolerance, max_iterations):
+    """Newton's method for x0 + D_h(x0) = p: (x0 in the tile, D and G there, residual,
+    evaluations per point, the tile offset of p: x0 + offset is the world rest point)."""
     offset = np.zeros_like(p)
     if surface.period:
         offset = np.floor(p / surface.period) * surface.period
@@ -365,21 +405,7 @@ def query(
         damping[keep] = 1.0
         damping[active[~better]] *= 0.5
         active = active[(res[active] > tolerance) & (damping[active] > 1e-6)]
-    det = (1.0 + jac[:, 0, 0]) * (1.0 + jac[:, 1, 1]) - jac[:, 0, 1] * jac[:, 1, 0]
-    tx = np.stack([1.0 + jac[:, 0, 0], jac[:, 1, 0], jac[:, 2, 0]], axis=1)
-    ty = np.stack([jac[:, 0, 1], 1.0 + jac[:, 1, 1], jac[:, 2, 1]], axis=1)
-    n = np.cross(tx, ty)
-    return SurfaceQuery(
-        height=disp[:, 2].copy(),
-        rest=x + offset,
-        displacement=disp,
-        normal=unit_vectors(n[:, 0], n[:, 1], n[:, 2]),
-        velocity=surface.velocity(x, t) if velocity else None,
-        jacobian=det,
-        residual=res,
-        converged=res <= tolerance,
-        iterations=iterations,
-    )
+    return x, disp, jac, res, iterations, offset
 
 
 def _newton_step(jac, r):
@@ -395,5 +421,8 @@ def _newton_step(jac, r):
 
 
 def heights(model, points_xy, t, tolerance=DEFAULT_TOLERANCE):
-    """Height of the displaced surface (m) above each world point (M, 2) at time t."""
-    return query(model, points_xy, t, velocity=False, tolerance=tolerance).height
+    """Height of the displaced surface (m) above each world point (M, 2) at time t: `query`'s,
+    without the normals and the rest it reports."""
+    p, t = checks.points(points_xy), checks.time(t)
+    _check_solver(tolerance, MAX_ITERATIONS)
+    return _solve(as_surface(model), p, t, tolerance, MAX_ITERATIONS)[1][:, 2]

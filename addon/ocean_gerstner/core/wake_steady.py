@@ -64,8 +64,25 @@ class BoatFrameTable:
         self.nbytes = self._table.nbytes
         self._offsets = np.array([0, self.ny, 1, self.ny + 1])
 
+    def support(self, floors, pairs):
+        """(x_lo, x_hi, y_max): the boat-frame box outside which every row's gather stays below
+        its floor, `floors` (R,): the box of the nodes where some row reaches its floor, one
+        node wider (a bilinear gather is a convex combination of its 4 corner nodes, so it is
+        below a floor where all 4 are). Rows in `pairs` ((x' row, y' row), ...) are vectors:
+        their magnitude meets the floor (turning them to world axes keeps it). None if no node
+        reaches a floor."""
+        size = np.abs(self._table)
+        for a, b in pairs:
+            size[:, a] = size[:, b] = np.hypot(self._table[:, a], self._table[:, b])
+        above = (size >= np.asarray(floors, dtype=np.float32)).any(axis=1)
+        if not above.any():
+            return None
+        i, j = np.divmod(np.flatnonzero(above), self.ny)
+        x_lo = self.x_lo + (i.min() - 1) * self.h
+        return x_lo, self.x_lo + (i.max() + 1) * self.h, (j.max() + 1) * self.h
+
     def __call__(self, local):
-        """(R, M) float64 fields at boat-frame points `local` (M, 2)."""
+        """(R, M) float32 fields at boat-frame points `local` (M, 2)."""
         u = np.clip((local[:, 0] - self.x_lo) / self.h, 0, self.nx - 1)
         v = np.minimum(np.abs(local[:, 1]) / self.h, self.ny - 1)
         i = np.minimum(np.floor(u), self.nx - 2)
@@ -82,4 +99,4 @@ class BoatFrameTable:
         for row in ODD_ROWS:
             if row < self.rows:
                 out[row] *= sign
-        return out.astype(np.float64)
+        return out
