@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Blender and render tests (tests/blender, tests/render) on several embedded Blenders: one
-# cached venv per bpy wheel (Python 3.11, bpy==V, numpy/pytest/hypothesis as pinned in
-# requirements.txt), the add-on taken from this checkout through PYTHONPATH (no editable install,
+# cached venv per bpy wheel (Python 3.11, bpy==V, numpy/pytest/hypothesis/openexr/openjd-cli as
+# pinned in requirements.txt), the add-on taken from this checkout through PYTHONPATH (no editable install,
 # so one cache serves every checkout). Prints a summary line per version; exits non-zero if any
 # version fails. Run before a version bump; CI (scripts/test.sh) stays on the 5.0 wheel.
 #   bash scripts/test_matrix.sh [VERSIONS...] [-- PYTEST_ARGS...]   (default 4.2.23 4.5.17 5.0.1)
@@ -25,10 +25,11 @@ fi
 mkdir -p "$cache"
 cache="$(cd "$cache" && pwd)"
 
-# The pins of one version's venv: bpy==V plus requirements.txt's numpy, pytest, hypothesis and openexr.
+# The pins of one version's venv: bpy==V plus requirements.txt's numpy, pytest, hypothesis,
+# openexr and openjd-cli.
 pins() {
   echo "bpy==$1"
-  grep -E '^(numpy|pytest|hypothesis|openexr)==' "$root/requirements.txt"
+  grep -E '^(numpy|pytest|hypothesis|openexr|openjd-cli)==' "$root/requirements.txt"
 }
 
 # Create or reuse $cache/bpy-V; reinstall only when its pins change (stamped like venv.sh).
