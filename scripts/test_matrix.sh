@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The Blender and render tests (tests/blender, tests/render) on several embedded Blenders: one
 # cached venv per bpy wheel (Python 3.11, bpy==V, numpy/pytest/hypothesis/openexr/openjd-cli as
-# pinned in requirements.txt), the add-on taken from this checkout through PYTHONPATH (no editable install,
-# so one cache serves every checkout). Prints a summary line per version; exits non-zero if any
+# pinned in requirements.txt), the add-on taken from this checkout through PYTHONPATH (no
+# editable install, so one cache serves every checkout). Prints a summary line per version; exits non-zero if any
 # version fails. Run before a version bump; CI (scripts/test.sh) stays on the 5.0 wheel.
 #   bash scripts/test_matrix.sh [VERSIONS...] [-- PYTEST_ARGS...]   (default 4.2.23 4.5.17 5.0.1)
 # OCEAN_MATRIX_VENVS: the venv cache folder (default ./.venv-matrix). About 1 GB per version.
