@@ -128,3 +128,25 @@ def test_matrix_memory_is_estimated_and_budgeted():
         small = lattice.regular_grid(fourier.grid_points(150.0, 100))  # under one period of 132
         lattice.GridEvaluator(ocean, small, method="matrix")
     assert fft.method == "fft"
+
+
+def test_the_products_run_on_one_blas_thread_and_restore_the_count():
+    """Threaded OpenBLAS stalls next to other busy threads (core/blas.py): the sums run on one
+    thread, and BLAS has as many as before afterwards. Without a controllable BLAS the cost
+    model keeps to FFTs."""
+    from ocean_gerstner.core import blas
+
+    ocean = FFTOcean(_sea(192))
+    grid = lattice.regular_grid(fourier.grid_points(200.0, 200))  # prime 199: matrix sums
+    if not blas.controllable():
+        assert lattice.GridEvaluator(ocean, grid).method == "fft"
+        return
+    get, _ = blas._openblas()
+    before = get()
+    with blas.one_thread():
+        inside = get()
+    assert inside == 1 and get() == before
+    ev = lattice.GridEvaluator(ocean, grid)
+    assert ev.method == "matrix"
+    ev.spectral_fields(T, ["h", "h_x"])
+    assert get() == before

@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from . import checks, matrix_sum, phase
+from . import blas, checks, matrix_sum, phase
 from .fft_ocean import _THREADED_CELLS, _executor, unit_vectors
 
 FIELDS = ("displacement", "normal", "jacobian")
@@ -133,6 +133,8 @@ class GridEvaluator:
         names = [n for pair in self._pairs for n in pair if n is not None]
         modes_shape = matrix_sum.modes_shape(ocean)
         costs = transform_costs(self.lattice, grid.shape, modes_shape, names)
+        if method is None and not blas.controllable():  # threaded BLAS stalls (core/blas.py)
+            costs.pop("matrix", None)
         need = {
             "fft": px * py * (BYTES_PER_POINT + 16 * len(self._pairs)),
             "matrix": matrix_sum.memory(self.lattice, modes_shape, names)
@@ -157,8 +159,7 @@ class GridEvaluator:
             )
         else:
             self._build_tables(ocean, grid, chop)
-        # Matrix sums: BLAS threads the products, and its spinning threads would slow a split
-        # assembly (measured: one thread is as fast or faster).
+        # Matrix sums stay on one thread: a split assembly measured no faster.
         self._threaded = (
             px * py >= _THREADED_CELLS and len(self._pairs) > 1 and self.method == "fft"
         )
@@ -355,8 +356,8 @@ class GridEvaluator:
     def _run(self, t, pairs, buf, finish=None):
         """Transform `pairs` (_fields_buffer's work) into `buf` at the grid's vertices, then call
         `finish(rows)` on blocks of vertex rows. FFT with two threads: each transforms half the
-        pairs; matrix sums: BLAS threads its products. Then with two threads each finishes half
-        the rows."""
+        pairs; matrix sums: one BLAS thread (core/blas.py). Then with two threads each finishes
+        half the rows."""
         if not pairs:
             return
         nx, ny = self.grid.shape

@@ -13,15 +13,15 @@ All in float64: the same sum as the FFT to round-off.
 
 Per frame, besides BLAS: the modes' coefficients a·cos ωt + b·sin ωt for every combo at once
 (precomputed per-combo tables), and the even ± odd halves written into the fields' buffers.
-BLAS threads the products itself; on a loaded machine (or next to Blender's own threads) its
-threads' hand-offs make the frame time erratic, where one BLAS thread is steady (bench/).
+The products run on one BLAS thread (core/blas.py): threaded, on a loaded machine or next to
+Blender's own threads, OpenBLAS's hand-offs made the frame time erratic (5 to 140 ms at 199).
 """
 
 import math
 
 import numpy as np
 
-from . import phase
+from . import blas, phase
 
 # Field: (s = 1 or 1/k, x factor, y factor); dx, dy are scaled by the choppiness λ here.
 TERMS = {
@@ -207,6 +207,10 @@ class MatrixSum:
     def write(self, t, names, out):
         """The named fields at time t into out (F, ≥ px, ≥ py) float, field f at lattice point
         [i, j] in out[f, i, j]."""
+        with blas.one_thread():
+            self._write(t, names, out)
+
+    def _write(self, t, names, out):
         a_tab, b_tab, index, y, work = self._plan(tuple(names))
         px, py = self.lattice
         mh = self.modes_shape[1]
