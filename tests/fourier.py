@@ -8,6 +8,23 @@ both k and −k) and 2 above it (the conjugate half below is implied).
 
 import numpy as np
 
+from ocean_gerstner.core import OceanParams
+
+
+def jonswap_sea(resolution, tile=200.0, chop=1.0, seed=3, **kw):
+    """The wind sea the lattice tests sum: JONSWAP, 10 m/s at 100 km fetch."""
+    return OceanParams(
+        spectrum="jonswap",
+        wind_speed=10.0,
+        wind_direction=0.5,
+        fetch=100e3,
+        tile_size=tile,
+        resolution=resolution,
+        choppiness=chop,
+        seed=seed,
+        **kw,
+    )
+
 
 def sums(ocean, points_xy, t, chunk=2048):
     """{name: (M,) real Σ m(k)·h̃(k, t)·e^{ik·x}} at (M, 2) points for the eight spectral

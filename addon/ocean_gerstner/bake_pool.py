@@ -88,7 +88,8 @@ def run(job, precision, jobs, progress=None):
 
 def _relay(i, stream, reports):
     for line in stream:
-        reports.put((i, int(line)))
+        if line.strip().isdigit():  # a frame written; anything else a library printed is not
+            reports.put((i, int(line)))
     stream.close()
     reports.put((i, None))
 

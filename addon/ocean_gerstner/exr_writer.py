@@ -34,11 +34,11 @@ def write(path, values, precision):
     Blender's writer does: ZIP stores the three copies in fewer bytes than a lone luminance
     channel Y (measured on baked foam: 110 kB against 117 kB at 256²)."""
     v = np.asarray(values)
-    planes = [v] * 3 if v.ndim == 2 else [v[..., i] for i in range(v.shape[2])]
+    planes = [v] if v.ndim == 2 else [v[..., i] for i in range(v.shape[2])]
     # EXR rows run from the top (largest y) down, x fastest: each plane [x, y] flipped and
-    # transposed, cast in the same pass
+    # transposed, cast in the same pass; a grey field's one plane serves R, G and B
     rows = [np.ascontiguousarray(p[:, ::-1].T, dtype=TYPES[precision]) for p in planes]
-    channels = dict(zip("RGBA", rows, strict=False))
+    channels = dict(zip("RGBA", rows * 3 if v.ndim == 2 else rows, strict=False))
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     tmp = temporary(path)
     try:

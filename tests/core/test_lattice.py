@@ -8,23 +8,13 @@ import fourier
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import FFTOcean, GridSampler, OceanParams, foam, lattice, models, spectra
+from ocean_gerstner.core import FFTOcean, GridSampler, foam, lattice, models, spectra
 
 T = 37.25
 
 
 def _sea(resolution, tile=200.0, chop=1.0, **kw):
-    return OceanParams(
-        spectrum="jonswap",
-        wind_speed=10.0,
-        wind_direction=0.5,
-        fetch=100e3,
-        tile_size=tile,
-        resolution=resolution,
-        choppiness=chop,
-        seed=3,
-        **kw,
-    )
+    return fourier.jonswap_sea(resolution, tile, chop, seed=3, **kw)
 
 
 def _hs(params):

@@ -6,22 +6,13 @@ import fourier
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import FFTOcean, OceanParams, lattice, matrix_sum
+from ocean_gerstner.core import FFTOcean, lattice, matrix_sum
 
 T = 412.75
 
 
 def _sea(resolution, tile=200.0, chop=1.0):
-    return OceanParams(
-        spectrum="jonswap",
-        wind_speed=10.0,
-        wind_direction=0.5,
-        fetch=100e3,
-        tile_size=tile,
-        resolution=resolution,
-        choppiness=chop,
-        seed=5,
-    )
+    return fourier.jonswap_sea(resolution, tile, chop, seed=5)
 
 
 def _grid(xs, ys):

@@ -177,14 +177,8 @@ class GridEvaluator:
     def _build_tables(self, ocean, grid, chop):
         px, py = self.lattice
         qx, qy = self.periods
+        mx, my, a, b, om = matrix_sum.live_modes(ocean)
         dk = 2.0 * math.pi / ocean.tile_size
-        kx, ky, h0, h0_mirror_conj, omega = ocean.modes
-        a = h0 + h0_mirror_conj  # h̃(k, t) = a·cos ωt + b·sin ωt (see FFTOcean)
-        b = -1j * (h0 - h0_mirror_conj)
-        active = (a != 0) | (b != 0)
-        mx = np.rint(kx[active] / dk).astype(np.int64)
-        my = np.rint(ky[active] / dk).astype(np.int64)
-        a, b, om = a[active], b[active], omega[active]
         # Each half-spectrum mode (my ≥ 0) at its lattice frequency, and for my > 0 its mirror −k
         # with the conjugate coefficients: the full spectrum of a real field, laid out [ky, kx].
         mirror = my > 0

@@ -67,11 +67,13 @@ def memory(lattice, modes_shape, names):
 
 def modes_shape(ocean):
     """(K, Mh): the ocean's live modes lie in |mx| ≤ K, 0 ≤ my < Mh."""
-    mx, my, *_ = _live_modes(ocean)
+    mx, my, *_ = live_modes(ocean)
     return int(np.abs(mx).max()), int(my.max()) + 1
 
 
-def _live_modes(ocean):
+def live_modes(ocean):
+    """The tile's modes with a nonzero amplitude: integer (mx, my), the a and b of
+    h̃(k, t) = a·cos ωt + b·sin ωt, and ω (core.lattice's FFT tables start from them too)."""
     dk = 2.0 * math.pi / ocean.tile_size
     kx, ky, h0, h0_mirror_conj, omega = ocean.modes
     a = h0 + h0_mirror_conj  # h̃(k, t) = a·cos ωt + b·sin ωt (see FFTOcean)
@@ -98,7 +100,7 @@ class MatrixSum:
     def __init__(self, ocean, lattice, periods, origin, choppiness):
         self.lattice = lattice
         dk = 2.0 * math.pi / ocean.tile_size
-        mx, my, a, b, om = _live_modes(ocean)
+        mx, my, a, b, om = live_modes(ocean)
         k_max, mh = self.modes_shape = modes_shape(ocean)
         # The grid's first vertex is lattice point 0: shift every mode by e^{ik·x0} (x0 reduced
         # mod L), and weigh the rows ky > 0 by 2 (their conjugate mirrors are implied).
