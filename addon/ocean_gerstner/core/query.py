@@ -27,7 +27,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import checks, phase
+from . import blas, checks, phase
 from .fft_ocean import FFTOcean, unit_vectors
 from .gerstner import WaveSet
 from .report_waves import ReportWaves
@@ -102,23 +102,25 @@ class WaveSetSurface:
         pts, t = checks.points(points_xy), checks.time(t)
         disp = np.empty((len(pts), 3))
         jac = np.empty((len(pts), 3, 2))
-        for s in range(0, len(pts), _CHUNK):
-            theta = self._angles(pts[s : s + _CHUNK], t)
-            c, sn = np.cos(theta) @ self._jac_cos, np.sin(theta) @ self._jac_sin
-            disp[s : s + _CHUNK] = np.stack([sn[:, 0], sn[:, 1], c[:, 0]], axis=1)
-            block = jac[s : s + _CHUNK]
-            block[:, 0, 0], block[:, 0, 1], block[:, 1, 1] = c[:, 1], c[:, 2], c[:, 3]
-            block[:, 1, 0] = c[:, 2]
-            block[:, 2, 0], block[:, 2, 1] = sn[:, 2], sn[:, 3]
+        with blas.one_thread():  # (see FFTSurface._sum)
+            for s in range(0, len(pts), _CHUNK):
+                theta = self._angles(pts[s : s + _CHUNK], t)
+                c, sn = np.cos(theta) @ self._jac_cos, np.sin(theta) @ self._jac_sin
+                disp[s : s + _CHUNK] = np.stack([sn[:, 0], sn[:, 1], c[:, 0]], axis=1)
+                block = jac[s : s + _CHUNK]
+                block[:, 0, 0], block[:, 0, 1], block[:, 1, 1] = c[:, 1], c[:, 2], c[:, 3]
+                block[:, 1, 0] = c[:, 2]
+                block[:, 2, 0], block[:, 2, 1] = sn[:, 2], sn[:, 3]
         return disp, jac
 
     def velocity(self, points_xy, t):
         pts, t = checks.points(points_xy), checks.time(t)
         vel = np.empty((len(pts), 3))
-        for s in range(0, len(pts), _CHUNK):
-            theta = self._angles(pts[s : s + _CHUNK], t)
-            vel[s : s + _CHUNK, :2] = np.cos(theta) @ self._vel_cos
-            vel[s : s + _CHUNK, 2:] = np.sin(theta) @ self._vel_sin
+        with blas.one_thread():
+            for s in range(0, len(pts), _CHUNK):
+                theta = self._angles(pts[s : s + _CHUNK], t)
+                vel[s : s + _CHUNK, :2] = np.cos(theta) @ self._vel_cos
+                vel[s : s + _CHUNK, 2:] = np.sin(theta) @ self._vel_sin
         return vel
 
 
@@ -221,16 +223,19 @@ class FFTSurface:
         f = coefficients.shape[1] // n
         out = np.empty((len(pts), f))
         block = max(1, _FFT_BLOCK_BYTES // (16 * f * n))
-        for s in range(0, len(pts), block):
-            p = pts[s : s + block]
-            ey = np.exp(1j * phase.wrapped(p[:, 1:] * self._my_dk)).astype(
-                self._complex, copy=False
-            )
-            ex = np.exp(1j * phase.wrapped(p[:, :1] * self._mx_dk)).astype(
-                self._complex, copy=False
-            )
-            rows = (ey @ coefficients).reshape(len(p), f, n)
-            out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
+        # One BLAS thread: a hull's 5 points are a small product, whose threads, on a loaded
+        # machine, wait for each other: 8 ms against 0.16 ms for a band-limited hull sum.
+        with blas.one_thread():
+            for s in range(0, len(pts), block):
+                p = pts[s : s + block]
+                ey = np.exp(1j * phase.wrapped(p[:, 1:] * self._my_dk)).astype(
+                    self._complex, copy=False
+                )
+                ex = np.exp(1j * phase.wrapped(p[:, :1] * self._mx_dk)).astype(
+                    self._complex, copy=False
+                )
+                rows = (ey @ coefficients).reshape(len(p), f, n)
+                out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
 
     def _local(self, points_xy):
