@@ -22,7 +22,7 @@ import bpy
 import numpy as np
 
 from ..core import foam, slopes
-from . import material
+from . import material, textures
 from .mesh import REST_ATTR
 from .nodes import NodeBuilder, group_input, group_output, inp, out
 
@@ -37,15 +37,7 @@ def image_name(obj, cascade, which):
 
 def _write_rgba(name, pixels):
     """Float image `name` from an (N, N, 4) float32 buffer in Blender's pixel order."""
-    n = pixels.shape[0]
-    image = bpy.data.images.get(name)
-    if image is not None and tuple(image.size) != (n, n):
-        bpy.data.images.remove(image)
-        image = None
-    if image is None:
-        image = bpy.data.images.new(name, n, n, alpha=True, float_buffer=True)
-        image.colorspace_settings.name = "Non-Color"
-        image.alpha_mode = "CHANNEL_PACKED"  # A is data, never premultiplied
+    image = textures.float_image(name, pixels.shape[0], alpha=True)
     image.pixels.foreach_set(pixels.reshape(-1))
     image.update()
     return image

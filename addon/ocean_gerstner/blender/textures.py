@@ -8,6 +8,22 @@ import bpy
 import numpy as np
 
 
+def float_image(name, res, alpha=False):
+    """The Non-Color float image `name` of res × res pixels: the existing one, or a new one if
+    it is missing or of another size. With `alpha`, A holds data (channel packed, never
+    premultiplied)."""
+    image = bpy.data.images.get(name)
+    if image is not None and tuple(image.size) != (res, res):
+        bpy.data.images.remove(image)
+        image = None
+    if image is None:
+        image = bpy.data.images.new(name, res, res, alpha=alpha, float_buffer=True)
+        image.colorspace_settings.name = "Non-Color"
+        if alpha:
+            image.alpha_mode = "CHANNEL_PACKED"
+    return image
+
+
 def write_image(name, values):
     """Create or reuse the float image `name` and fill it with the (R, R) array `values`,
     indexed [x, y] like the core's grids. Returns the image."""
@@ -15,13 +31,7 @@ def write_image(name, values):
     if v.ndim != 2 or v.shape[0] != v.shape[1]:
         raise ValueError(f"values.shape = {v.shape} is not allowed: expected a square (R, R)")
     res = v.shape[0]
-    image = bpy.data.images.get(name)
-    if image is not None and tuple(image.size) != (res, res):
-        bpy.data.images.remove(image)
-        image = None
-    if image is None:
-        image = bpy.data.images.new(name, res, res, alpha=False, float_buffer=True)
-        image.colorspace_settings.name = "Non-Color"
+    image = float_image(name, res)
     rgba = np.ones((res, res, 4), dtype=np.float32)
     rgba[..., :3] = v.T[..., None]  # Blender stores rows of constant y, x fastest
     image.pixels.foreach_set(rgba.ravel())
