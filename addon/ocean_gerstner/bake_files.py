@@ -17,16 +17,16 @@ def field_file(field, frame, cascade=0):
     return f"{field}_c{cascade}_{frame:04d}.exr"
 
 
-def frame_files(fields, cascades, frame):
-    """The file names of one baked frame: every field of every cascade index."""
-    return [field_file(field, frame, c) for c in cascades for field in fields]
+def frame_files(entries, frame):
+    """The file names of one baked frame: one per (field, cascade index) of `entries`."""
+    return [field_file(field, frame, c) for field, c in entries]
 
 
-def missing_frames(out, fields, cascades, frames):
-    """The frames of `frames` that lack a file of one of `fields` of one of `cascades` (indices)
+def missing_frames(out, entries, frames):
+    """The frames of `frames` that lack the file of one of `entries` ((field, cascade index))
     in the folder `out`."""
     names = set(os.listdir(out))
-    return [f for f in frames if not names.issuperset(frame_files(fields, cascades, f))]
+    return [f for f in frames if not names.issuperset(frame_files(entries, f))]
 
 
 def temporary(path):

@@ -56,13 +56,17 @@ def _evaluator(job):
     engine = job.model(job.detail, job.steepness)
     if job.model.textured:
         frames = ImageFrames(engine.ocean)
+        detail = bool(engine.ocean.detail.levels)
 
         def images(t):
-            return [
+            out = [
                 (field, c, np.array(pixels.transpose(1, 0, 2)))  # [x, y]
                 for c, pair in enumerate(frames(t))
                 for field, pixels in zip(job.fields, pair, strict=True)
             ]
+            if detail:  # cascade_bake.DETAIL (bpy-free here)
+                out.append(("detail", 0, np.array(frames.detail.transpose(1, 0, 2))))
+            return out
 
         return images
     with_caustics = job.caustics is not None

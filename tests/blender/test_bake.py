@@ -187,7 +187,7 @@ def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
         time.sleep(0.05)
     scene.frame_end = 40
     fields, frames = ("displacement", "normal", "foam"), range(1, 41)
-    kept = set(frames) - set(bake_files.missing_frames(folder, fields, (0,), frames))
+    kept = set(frames) - set(bake_files.missing_frames(folder, [(f, 0) for f in fields], frames))
     assert len(kept) >= 15  # about 20 frames were reported complete
     done = []
     bake.bake(obj, scene, frames=(1, 40), progress=lambda d, t, f: done.append(f))

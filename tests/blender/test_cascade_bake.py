@@ -75,11 +75,16 @@ def test_a_cascade_bake_holds_each_cascades_tiles(scene, tmp_path):
         assert entry["period"] == pytest.approx(ocean.sizes[c], rel=1e-12)
     names = sorted(p.name for p in folder.glob("*.exr"))
     assert names == sorted(
-        f"{f}_c{c}_{i:04d}.exr"
-        for f in ("displacement", "slope")
-        for c in range(3)
-        for i in (1, 2, 3)
+        [
+            f"{f}_c{c}_{i:04d}.exr"
+            for f in ("displacement", "slope")
+            for c in range(3)
+            for i in (1, 2, 3)
+        ]
+        + [f"detail_c0_{i:04d}.exr" for i in (1, 2, 3)]
     )
+    levels = manifest["detail"]["levels"]
+    assert [lv["period"] for lv in levels] == pytest.approx([d.size for d in ocean.detail.levels])
     # The second method: the core's spectral fields per tile, float64 (CascadeOcean.tiles).
     t = translate.ocean_time(2, 24.0, s)
     for c, tile in enumerate(ocean.tiles(t, dtype=np.float64)):
@@ -94,6 +99,16 @@ def test_a_cascade_bake_holds_each_cascades_tiles(scene, tmp_path):
             print(f"cascade {c} {field}: max |EXR − core| = {err:.2g} of {np.abs(value).max():.3g}")
             assert got.shape == value.shape
             assert err < 1e-5 * max(1.0, np.abs(value).max())
+    # The detail levels' slopes: each level's own height, differentiated by its own FFT.
+    got = _rgba(folder / bake_files.field_file("detail", 2, 0))
+    for i, (lv, tile) in enumerate(zip(ocean.detail.levels, ocean.detail.tiles, strict=True)):
+        h = np.fft.fft2(tile.spectral_fields(t, ("h",))["h"])
+        n = h.shape[0]
+        k = np.fft.fftfreq(n, 1.0 / n) * 2.0 * np.pi / lv.size
+        hx, hy = np.fft.ifft2(1j * k[:, None] * h).real, np.fft.ifft2(1j * k[None, :] * h).real
+        err = max(np.abs(got[..., 2 * i] - hx).max(), np.abs(got[..., 2 * i + 1] - hy).max())
+        print(f"detail level {i}: max |EXR − core| = {err:.2g} of {np.abs(hx).max():.3g}")
+        assert err < 1e-5 and np.abs(hx).max() > 0.05
 
 
 @pytest.mark.parametrize("precision", ["float", "half"])
@@ -161,7 +176,7 @@ def test_cascade_bakes_chunk_resume_and_name_a_missing_or_corrupt_file(scene, tm
     for i in (2, 1):
         bake.bake(obj, scene, folder=str(two), chunk=(i, 2))
     names = sorted(p.name for p in one.glob("*.exr"))
-    assert len(names) == 18
+    assert len(names) == 21  # 3 frames × (3 cascades × 2 images + the detail)
     assert all((one / n).read_bytes() == (two / n).read_bytes() for n in names)
     (one / bake_files.field_file("slope", 2, 1)).unlink()
     done = []
@@ -189,11 +204,13 @@ def test_cascade_bakes_chunk_resume_and_name_a_missing_or_corrupt_file(scene, tm
         f"Ocean Baked {f}" + (f" c{c}" if c else "")
         for f in ("displacement", "slope")
         for c in range(3)
-    }
+    } | {"Ocean Baked detail"}
     # Back to live: the handler displaces the mesh and the shader reads the live images again.
     assert bpy.ops.ocean_gerstner.playback(mode="LIVE") == {"FINISHED"}
     assert not obj.modifiers
     surface = obj.active_material.node_tree.nodes[cascade_textures.NODE].node_tree
     shown = {n.image.name for n in surface.nodes if n.bl_idname == "ShaderNodeTexImage"}
-    assert shown == {cascade_textures.image_name(obj, c, w) for c in range(3) for w in "AB"}
+    assert shown == {cascade_textures.image_name(obj, c, w) for c in range(3) for w in "AB"} | {
+        cascade_textures.detail_image_name(obj)
+    }
     assert np.abs(_positions(obj, evaluated=False)[:, 2]).max() > 0.5

@@ -90,9 +90,10 @@ class Plan:
         self.sun = tuple(sun.scene_sun(scene)) if self.caustics else None
         self.fields = ("displacement", "normal") + ("foam",) * (self.foam is not None)
         self.fields += ("caustics",) * self.caustics
-        self.cascade_indices = (0,)
+        self.entries = [(field, 0) for field in self.fields]  # (field, cascade) per frame
         if self.model.textured:  # images per cascade, no mesh (blender/cascade_bake.py)
-            self.fields, self.cascade_indices = cascade_bake.FIELDS, range(self.detail.count)
+            self.fields = cascade_bake.FIELDS
+            self.entries = cascade_bake.entries(self)
         # A tile bake plays back exactly only where the vertices sit on the tile's nodes (the
         # live mesh is the Fourier sum at its vertices, between nodes too): else the vertex grid.
         rest = ocean_mesh.rest_xy(s.size, self.n)
@@ -115,6 +116,8 @@ class Plan:
             "time": (s.time_offset, s.time_speed, self.fps),
             "precision": precision,
         }
+        if self.model.textured:  # a bake made before the detail images is stale
+            settings["files"] = self.entries
         text = json.dumps(settings, sort_keys=True, default=repr)
         self.checksum = hashlib.sha256(text.encode()).hexdigest()
         self.parameters = {
@@ -336,9 +339,7 @@ def bake(
     `progress(done, total, frame)` is called here after each frame written. Returns the
     manifest. The files are the same bytes however the frames were split."""
     plan, out, manifest = prepare(obj, scene, frames, folder, precision, overwrite)
-    todo = missing_frames(
-        out, plan.fields, plan.cascade_indices, chunk_frames(manifest["frames"], chunk)
-    )
+    todo = missing_frames(out, plan.entries, chunk_frames(manifest["frames"], chunk))
     if not todo:
         return manifest
     job = plan.job(out, todo)

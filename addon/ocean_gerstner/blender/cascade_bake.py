@@ -5,14 +5,19 @@ the live ocean uploads (core.cascade_images.ImageFrames), each cascade's periodi
 - `displacement_c<k>_####.exr` (image A): RGBA = (λDx, λDy, h, λ∂Dx/∂y)
 - `slope_c<k>_####.exr` (image B): RGBA = (∂h/∂x, ∂h/∂y, λ∂Dx/∂x, λ∂Dy/∂y)
 
+and, when the sea has detail levels (core.detail), one `detail_c0_####.exr`: RGBA = (∂h/∂x,
+∂h/∂y) of level 0 and of level 1, pixel (i, j) = the node at (i, j)·L_l/N of each level.
+
 No mesh is baked: the horizon mesh belongs to a viewpoint, the images to the sea alone.
 bake_frames.py writes them; cascade_playback.py plays them.
 """
 
 FIELDS = ("displacement", "slope")
+DETAIL = "detail"
 CHANNELS = {
     "displacement": ["λDx", "λDy", "h", "λ∂Dx/∂y"],
     "slope": ["∂h/∂x", "∂h/∂y", "λ∂Dx/∂x", "λ∂Dy/∂y"],
+    DETAIL: ["∂h/∂x level 0", "∂h/∂y level 0", "∂h/∂x level 1", "∂h/∂y level 1"],
 }
 
 
@@ -20,11 +25,23 @@ def _ocean(plan):
     return plan.model(plan.detail, plan.obj.ocean_gerstner.steepness).ocean
 
 
+def entries(plan):
+    """(field, cascade) of every file of one frame, in writing order (bake_frames.py)."""
+    files = [(field, c) for c in range(plan.detail.count) for field in FIELDS]
+    return files + ([(DETAIL, 0)] if _ocean(plan).detail.levels else [])
+
+
 def manifest_entries(plan):
-    """The manifest's per-cascade list and the channels of each field."""
+    """The manifest's per-cascade list, its detail levels and the channels of each field."""
     ocean = _ocean(plan)
     cascades = [
         {"index": c, "resolution": n, "tiled": True, "period": size, "origin": [0.0, 0.0]}
         for c, (size, n) in enumerate(zip(ocean.sizes, ocean.resolutions, strict=True))
     ]
-    return {"cascades": cascades, "channels": CHANNELS}
+    detail = ocean.detail
+    levels = [{"period": lv.size, "band": list(lv.band)} for lv in detail.levels]
+    return {
+        "cascades": cascades,
+        "detail": {"resolution": detail.resolution, "levels": levels} if levels else None,
+        "channels": CHANNELS,
+    }

@@ -9,14 +9,15 @@ offset_c = T_c(x) for the unblended largest cascade, else mask·(cos Φ·T_c(x) 
 with T_c image A's RGB at uv = (x + shift)/L_c + ½ texel (REPEAT, linear) and cos Φ, sin Φ, mask
 the per-vertex `og_blend_c`. Each cascade is its own Set Position selected where mask > 0, so a
 skipped cascade's image is not read. The water material's "Cascade Surface" group reads the
-baked A and B sequences instead of the live images (image user at the scene frame).
+baked A and B sequences, and the detail sequence, instead of the live images (image user at the
+scene frame).
 """
 
 import numpy as np
 
 from .. import translate
 from . import cascade_textures, runtime, sequences, updater
-from .cascade_bake import FIELDS
+from .cascade_bake import DETAIL, FIELDS
 from .mesh import REST_ATTR
 from .nodes import NodeBuilder, group_input, group_output, inp, out
 
@@ -31,9 +32,7 @@ def use_baked(obj, scene, manifest):
     with runtime.suspended():
         nodes = _material_nodes(obj, manifest)  # before the sequences replace the images they name
         images = {
-            (field, c["index"]): sequences.load(obj, field, manifest, c["index"])
-            for c in manifest["cascades"]
-            for field in FIELDS
+            (field, c): sequences.load(obj, field, manifest, c) for field, c in _baked(manifest)
         }
         _rest_positions(obj.data)
         group = _node_group(obj, manifest, images)
@@ -127,6 +126,12 @@ def _ocean(obj):
     return runtime.of(obj.data).engine(translate.model_of(s), detail, s.steepness)[1].ocean
 
 
+def _baked(manifest):
+    """(field, cascade) of each baked sequence: both images of every cascade, and the detail."""
+    files = [(field, c["index"]) for c in manifest["cascades"] for field in FIELDS]
+    return files + ([(DETAIL, 0)] if manifest.get("detail") else [])
+
+
 def _material_nodes(obj, manifest):
     """[(Image Texture node, (field, cascade))] of the Cascade Surface group: the nodes that
     show a live cascade image, or (a re-bake) a baked sequence."""
@@ -134,10 +139,13 @@ def _material_nodes(obj, manifest):
         raise ValueError(f"{obj.name!r}: its material has no {cascade_textures.NODE!r} node")
     group = obj.active_material.node_tree.nodes[cascade_textures.NODE].node_tree
     keys = {}
-    for c in (cascade["index"] for cascade in manifest["cascades"]):
-        for field in FIELDS:
-            keys[cascade_textures.image_name(obj, c, _LIVE[field])] = (field, c)
-            keys[sequences.image_name(obj, field, c)] = (field, c)
+    for field, c in _baked(manifest):
+        live = (
+            cascade_textures.detail_image_name(obj)
+            if field == DETAIL
+            else cascade_textures.image_name(obj, c, _LIVE[field])
+        )
+        keys[live] = keys[sequences.image_name(obj, field, c)] = (field, c)
     return [
         (node, keys[node.image.name])
         for node in group.nodes

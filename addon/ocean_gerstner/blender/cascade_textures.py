@@ -6,7 +6,9 @@ foreach_set each per frame.
 
 The shader ("<object> Cascade Surface" group, in the water material) sums every cascade's fields
 at the pixel's rest position with the blend (and its ∂Φ terms) and assembles the normal and the
-Jacobian as core.cascades.assemble does: close-up detail needs no dense vertices. A cascade is
+Jacobian as core.cascades.assemble does: close-up detail needs no dense vertices. The detail
+image's levels (core.detail) add their slopes to ∂h/∂x, ∂h/∂y there: they shade only. A cascade or
+detail level is
 faded out where the pixel footprint outgrows its longest wave (mask log2(D_c/d) over view
 distance d, the pixel twin of core.horizon.cascade_masks), and the GGX roughness carries the slope
 variance the shown cascades miss: mss_r(d) = target − Σ_c mask_c(d)·mss_c (core.slopes), so
@@ -35,6 +37,10 @@ def image_name(obj, cascade, which):
     return f"{obj.name} Cascade {cascade} {which}"
 
 
+def detail_image_name(obj):
+    return f"{obj.name} Cascade Detail"
+
+
 def _write_rgba(name, pixels):
     """Float image `name` from an (N, N, 4) float32 buffer in Blender's pixel order."""
     image = textures.float_image(name, pixels.shape[0], alpha=True)
@@ -43,30 +49,43 @@ def _write_rgba(name, pixels):
     return image
 
 
-def write_images(obj, images):
-    """Both images of every cascade from core.cascade_images.ImageFrames' buffers."""
+def write_images(obj, images, detail):
+    """Both images of every cascade and the detail image, from core.cascade_images.ImageFrames'
+    buffers and its `detail`."""
     for c, (a, b) in enumerate(images):
         _write_rgba(image_name(obj, c, "A"), a)
         _write_rgba(image_name(obj, c, "B"), b)
+    _write_rgba(detail_image_name(obj), detail)
+
+
+def _footprint_per_metre(camera, width):
+    """A pixel's side per metre of view distance, for the camera's field of view (else Blender's
+    default 50 mm lens) and `width` pixels."""
+    fov = slopes.DEFAULT_FOV
+    if camera is not None and camera.type == "CAMERA":
+        fov = camera.data.angle
+    return 2.0 * math.tan(fov / 2.0) / width
 
 
 def pixel_mask_distances(ocean, camera=None, width=1920):
     """D_c (m) per cascade: cascade c ≥ 1 shows fully below D_c/2 and fades out at D_c, where a
     pixel (of the camera's field of view, else Blender's default 50 mm lens, and `width` pixels)
-    spans half its longest wave. None for the largest (always shown)."""
-    fov = slopes.DEFAULT_FOV
-    if camera is not None and camera.type == "CAMERA":
-        fov = camera.data.angle
-    per_metre = 2.0 * math.tan(fov / 2.0) / width  # footprint per metre of distance
-    return [None] + [math.pi / (k_min * per_metre) for k_min, _ in ocean.bands[1:]]
+    spans half its longest wave. None for the largest (always shown). Then the same for each
+    detail level."""
+    per_metre = _footprint_per_metre(camera, width)
+    lows = [k_min for k_min, _ in ocean.bands[1:]] + [lv.band[0] for lv in ocean.detail.levels]
+    return [None] + [math.pi / (k_min * per_metre) for k_min in lows]
 
 
 def cascade_mss(ocean):
-    """(target mss, [mss of each cascade's band]) from core.slopes.slope_budget: what the
-    cascades up to c show when nothing is filtered, differenced."""
+    """(target mss, [mss of each cascade's band, then of each detail level's]) from
+    core.slopes.slope_budget: what the cascades up to c (then the detail up to level i) show
+    when nothing is filtered, differenced."""
     shown, target = [], None
-    for c in range(ocean.count):
-        budget = slopes.slope_budget(ocean.params, ocean.bands[: c + 1], 1e-6)
+    tops = [None] * ocean.count + [lv.band[1] for lv in ocean.detail.levels]
+    for c, top in enumerate(tops):
+        bands = ocean.bands[: c + 1]
+        budget = slopes.slope_budget(ocean.params, bands, 1e-6, detail_top=top)
         shown.append(budget["geometry"][0] + budget["normal_map"][0])
         target = budget["target"][0]
     return target, [shown[0]] + [b - a for a, b in zip(shown, shown[1:], strict=False)]
@@ -120,18 +139,31 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
     log_d = b.math("LOGARITHM", distance, 2.0, -1800, 400)
     target, parts = cascade_mss(ocean)
 
-    def sample(c, which, shift, x, y):
-        n = ocean.resolutions[c]
+    def sample_image(name, size, n, x, y, shift=(0.0, 0.0)):
+        """Image `name` of a size-metre tile of n² texels at rest + shift."""
         uv = b.node("ShaderNodeVectorMath", x, y, operation="MULTIPLY_ADD")
         b.link(rest, inp(uv, "Vector"))
-        size = ocean.sizes[c]
         inp(uv, "Vector_001").default_value = (1.0 / size, 1.0 / size, 0.0)
         half = 0.5 / n
         inp(uv, "Vector_002").default_value = (shift[0] / size + half, shift[1] / size + half, 0)
         tex = b.node("ShaderNodeTexImage", x + 180, y, interpolation="Linear", extension="REPEAT")
-        tex.image = bpy.data.images[image_name(obj, c, which)]
+        tex.image = bpy.data.images[name]
         b.link(out(uv, "Vector"), inp(tex, "Vector"))
         return _Vec4(out(tex, "Color"), out(tex, "Alpha"))
+
+    def sample(c, which, shift, x, y):
+        name = image_name(obj, c, which)
+        return sample_image(name, ocean.sizes[c], ocean.resolutions[c], x, y, shift)
+
+    def fade(distance_c, x, y):
+        """clamp(log2(D_c/d), 0, 1): 1 below D_c/2, 0 past D_c."""
+        return b.math(
+            "MINIMUM",
+            b.math("MAXIMUM", b.math("SUBTRACT", math.log2(distance_c), log_d), 0.0),
+            1.0,
+            x,
+            y,
+        )
 
     # Summed fields: (h_x, h_y, Dx_x) as one vector, Dy_y, Dx_y, Dy_x as floats.
     sums = {"v": None, "dy_y": None, "dx_y": None, "dy_x": None}
@@ -155,13 +187,7 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
             add("dx_y", a1.a, x + 700, y - 200)
             add("dy_x", a1.a, x + 700, y - 300)
             continue
-        mask = b.math(
-            "MINIMUM",
-            b.math("MAXIMUM", b.math("SUBTRACT", math.log2(mask_distances[c]), log_d), 0.0),
-            1.0,
-            x + 400,
-            y + 200,
-        )
+        mask = fade(mask_distances[c], x + 400, y + 200)
         shown = b.math("ADD", shown, b.math("MULTIPLY", mask, parts[c]), x + 600, y + 200)
         shift = tuple(blend["shift"])
         a2, b2 = sample(c, "A", shift, x, y - 500), sample(c, "B", shift, x, y - 750)
@@ -230,6 +256,21 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
             x + 1400,
             y - 800,
         )
+
+    # Detail levels: slope only, each faded by its own mask, RG or BA of one image.
+    for i, level in enumerate(ocean.detail.levels):
+        j, x, y = ocean.count + i, -1600, -900 * (ocean.count + i)
+        tex = sample_image(detail_image_name(obj), level.size, ocean.detail.resolution, x, y)
+        mask = fade(mask_distances[j], x + 400, y + 200)
+        shown = b.math("ADD", shown, b.math("MULTIPLY", mask, parts[j]), x + 600, y + 200)
+        if i == 0:
+            hx_d, hy_d, _ = xyz(tex.rgb, x + 400, y)
+        else:
+            hx_d, hy_d = xyz(tex.rgb, x + 400, y)[2], tex.a
+        slope = b.node("ShaderNodeCombineXYZ", x + 600, y)
+        b.link(b.math("MULTIPLY", hx_d, mask, x + 500, y), inp(slope, "X"))
+        b.link(b.math("MULTIPLY", hy_d, mask, x + 500, y - 60), inp(slope, "Y"))
+        add("v", out(slope, "Vector"), x + 800, y)
 
     # assemble(): J = (1 + Dx_x)(1 + Dy_y) − Dx_y·Dy_x, n = (Dy_x·h_y − h_x(1 + Dy_y),
     # h_x·Dx_y − (1 + Dx_x)·h_y, J).

@@ -159,7 +159,7 @@ def update(obj, scene, state, engine_key, engine, t, force, render):
     images = force or moved or h.image_key != image_key
     if images:
         frame = h.frames(t)
-        cascade_textures.write_images(obj, frame)
+        cascade_textures.write_images(obj, frame, h.frames.detail)
         co = h.displacement(frame)
         co += h.rest
         mesh.attributes["position"].data.foreach_set("vector", co.reshape(-1))

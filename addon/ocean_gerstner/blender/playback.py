@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import bake_files, translate
 from ..core import caustics
-from . import bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
+from . import bake, cascade_bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
@@ -50,16 +50,28 @@ def check(obj, scene, read_images=True):
             f"{manifest['checksum'][:12]}, now {plan.checksum[:12]}): re-bake"
         )
     first, last = manifest["frames"]
-    for cascade in manifest["cascades"]:
-        for field in manifest["fields"]:
-            for frame in range(first, last + 1):
-                path = out_dir / bake_files.field_file(field, frame, cascade["index"])
-                if not path.is_file():
-                    raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
-            for frame in sorted({first, last}) if read_images else ():
-                path = out_dir / bake_files.field_file(field, frame, cascade["index"])
-                _check_readable(path, field, cascade["resolution"])
+    for field, index, resolution in _files(manifest):
+        for frame in range(first, last + 1):
+            path = out_dir / bake_files.field_file(field, frame, index)
+            if not path.is_file():
+                raise bake.BakeError(f"baked file {str(path)!r} is missing: re-bake")
+        for frame in sorted({first, last}) if read_images else ():
+            path = out_dir / bake_files.field_file(field, frame, index)
+            _check_readable(path, field, resolution)
     return manifest
+
+
+def _files(manifest):
+    """(field, cascade index, pixels per side) of each file a baked frame holds."""
+    files = [
+        (field, cascade["index"], cascade["resolution"])
+        for cascade in manifest["cascades"]
+        for field in manifest["fields"]
+    ]
+    detail = manifest.get("detail")
+    if detail:
+        files.append((cascade_bake.DETAIL, 0, detail["resolution"]))
+    return files
 
 
 def _check_readable(path, field, want):

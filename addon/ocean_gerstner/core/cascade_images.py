@@ -2,9 +2,11 @@
 
 Images, per cascade c, float32 (N, N, 4) in Blender's pixel order (row j = y, column i = x;
 texel [j, i] is the tile node at (i, j)·L/N): A = (λDx, λDy, h, λ∂Dx/∂y), B = (∂h/∂x, ∂h/∂y,
-λ∂Dx/∂x, λ∂Dy/∂y). Each field goes from its transform straight into its channel
-(FFTOcean.write_fields: no transposed copy, no frame-sized temporaries kept alive) in buffers
-kept between frames, so a frame's upload is the foreach_set of a contiguous buffer.
+λ∂Dx/∂x, λ∂Dy/∂y); and one detail image D of the normals-only tiles past the last cascade
+(core.detail: (∂h/∂x, ∂h/∂y) of level 0 in RG, of level 1 in BA). Each field goes from its
+transform straight into its channel (FFTOcean.write_fields: no transposed copy, no frame-sized
+temporaries kept alive) in buffers kept between frames, so a frame's upload is the foreach_set
+of a contiguous buffer.
 
 Displacement. The vertices are displaced on the CPU from image A's RGB, periodic bilinear like
 a texture lookup at rest/L + ½ texel: per cascade (and per copy of a blended cascade) four
@@ -24,12 +26,14 @@ _B = ("h_x", "h_y", "dx_x", "dy_y")
 
 
 class ImageFrames:
-    """The kept A and B buffers of every cascade of `ocean`; call with t to fill them."""
+    """The kept A and B buffers of every cascade of `ocean`, and its detail image `detail`;
+    call with t to fill them all."""
 
     def __init__(self, ocean):
         if not isinstance(ocean, CascadeOcean):
             raise ValueError(f"ocean must be a CascadeOcean, got {type(ocean).__name__}")
         self.ocean = ocean
+        self.detail = ocean.detail.image
         self.buffers = [
             (np.empty((n, n, 4), np.float32), np.empty((n, n, 4), np.float32))
             for n in ocean.resolutions
@@ -47,10 +51,12 @@ class ImageFrames:
         ]
 
     def __call__(self, t):
-        """[(A, B)] of every cascade at time t (s); the same arrays every call."""
+        """[(A, B)] of every cascade at time t (s); the same arrays every call (`detail` is
+        filled too)."""
         t = checks.time(t)
         for o, targets in zip(self.ocean.oceans, self._targets, strict=True):
             o.write_fields(t, targets)
+        self.ocean.detail(t)
         return self.buffers
 
 

@@ -60,7 +60,7 @@ import math
 
 import numpy as np
 
-from . import checks, dispersion, foam, phase, ranges, spectra
+from . import checks, detail, dispersion, foam, phase, ranges, spectra
 from .fft_ocean import DEFAULT_MEMORY_BUDGET, FFTOcean, unit_vectors
 from .fft_ocean import estimate_memory as tile_memory
 from .params import MAX_RESOLUTION, MIN_RESOLUTION, OceanParams
@@ -219,7 +219,9 @@ class CascadeOcean:
     single L_0 (the rest by SIZE_RATIOS), or `count` decreasing sizes in metres. `resolutions`:
     `count` even grid sizes, default 128 for every cascade but the last, params.resolution
     for the last (which sets the shortest wave). `decorrelate` blends cascades ≥ 1 with a
-    shifted copy of themselves (see the module docstring); False gives the plain periodic sum."""
+    shifted copy of themselves (see the module docstring); False gives the plain periodic sum.
+    `detail_levels` (0 to 2) normals-only tiles continue the spectrum past the last cascade for
+    the renderer's normal maps (core.detail, `self.detail`); the sums here leave them out."""
 
     def __init__(
         self,
@@ -229,6 +231,7 @@ class CascadeOcean:
         resolutions=None,
         decorrelate=True,
         memory_budget=DEFAULT_MEMORY_BUDGET,
+        detail_levels=detail.LEVELS,
     ):
         if not isinstance(params, OceanParams):
             raise ValueError(f"params must be an OceanParams, got {type(params).__name__}")
@@ -241,7 +244,8 @@ class CascadeOcean:
         self.bands = band_limits(self.sizes, self.resolutions)
         self.seeds = tuple(cascade_seed(params.seed, c) for c in range(count))
         chop = params.choppiness > 0
-        need = estimate_memory(self.resolutions, 0, FIELDS, chop)
+        levels = len(detail.plan(self.sizes[-1], self.bands[-1][1], detail_levels))
+        need = estimate_memory(self.resolutions, 0, FIELDS, chop) + detail.estimate_memory(levels)
         if need > memory_budget:
             raise ValueError(
                 f"resolutions = {self.resolutions} need about {need / 2**30:.2f} GiB, over the "
@@ -256,6 +260,14 @@ class CascadeOcean:
             for s, n, seed, band in zip(
                 self.sizes, self.resolutions, self.seeds, self.bands, strict=True
             )
+        )
+        self.detail = detail.DetailTiles(
+            params,
+            self.sizes[-1],
+            self.bands[-1][1],
+            [cascade_seed(params.seed, MAX_CASCADES + i) for i in range(detail_levels)],
+            detail_levels,
+            memory_budget=memory_budget,
         )
         self.memory_budget = memory_budget
         self._cache = {}
