@@ -8,14 +8,20 @@ The shader ("<object> Cascade Surface" group, in the water material) sums every 
 at the pixel's rest position with the blend (and its ∂Φ terms) and assembles the normal and the
 Jacobian as core.cascades.assemble does: close-up detail needs no dense vertices. The detail
 image's levels (core.detail) add their slopes to ∂h/∂x, ∂h/∂y there: they shade only. A cascade or
-detail level is
-faded out where the pixel footprint outgrows its longest wave (mask log2(D_c/d) over view
-distance d, the pixel twin of core.horizon.cascade_masks), and the GGX roughness carries the slope
-variance the shown cascades miss: mss_r(d) = target − Σ_c mask_c(d)·mss_c (core.slopes), so
-shown + roughness is the Elfouhaily/Cox–Munk total at every distance. Isotropic: α² = mss_r,
-Blender's r = α^½. Cycles filters no texture (it supersamples the pixel), so a cascade counts as
-shown wherever it is not faded; EEVEE's mipmaps blur the finest cascade past ~100 m a little
-early, which this ignores.
+detail level is faded out where the pixel footprint outgrows its longest wave (mask
+log2(D_c/d) over view distance d, the pixel twin of core.horizon.cascade_masks), and the GGX
+roughness carries the slope variance the shown cascades miss: mss_r(d) = target −
+Σ_c mask_c(d)·mss_c (core.slopes), so shown + roughness is the Elfouhaily/Cox–Munk total at
+every distance. Isotropic: α² = mss_r, Blender's r = α^½.
+
+Where it fades depends on the engine. EEVEE's mipmaps average a texture away once a pixel
+spans half its longest wave, so there the roughness must take over (D_c: half a wave per
+pixel). Cycles filters no texture: it supersamples the pixel, which integrates the shown slopes
+correctly however many waves a pixel spans. There the hand-over itself was visible: explicit
+normals and a GGX lobe of the same mss shade a grazing view differently (darker water before
+it, a lighter band after), a seam parallel to the horizon 100–240 m out in the calm lake's 2 m
+shot. So Cycles keeps the textures until a pixel spans 8 of the longest waves (CYCLES_FADE = 16
+× D_c, fade from 4), which puts the hand-over within a few pixels of the horizon.
 """
 
 import math
@@ -67,12 +73,17 @@ def _footprint_per_metre(camera, width):
     return 2.0 * math.tan(fov / 2.0) / width
 
 
-def pixel_mask_distances(ocean, camera=None, width=1920):
+CYCLES_FADE = 16.0  # Cycles: textures fade out where a pixel spans 8 longest waves, not ½
+
+
+def pixel_mask_distances(ocean, camera=None, width=1920, engine="CYCLES"):
     """D_c (m) per cascade: cascade c ≥ 1 shows fully below D_c/2 and fades out at D_c, where a
     pixel (of the camera's field of view, else Blender's default 50 mm lens, and `width` pixels)
-    spans half its longest wave. None for the largest (always shown). Then the same for each
-    detail level."""
+    spans half its longest wave (EEVEE), or CYCLES_FADE times further (Cycles; see the module
+    docstring). None for the largest (always shown). Then the same for each detail level."""
     per_metre = _footprint_per_metre(camera, width)
+    if engine == "CYCLES":
+        per_metre /= CYCLES_FADE
     lows = [k_min for k_min, _ in ocean.bands[1:]] + [lv.band[0] for lv in ocean.detail.levels]
     return [None] + [math.pi / (k_min * per_metre) for k_min in lows]
 
@@ -338,7 +349,7 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
     b.link(rough, group_output(gout, "Roughness"))
 
 
-def attach(obj, ocean, camera, width, threshold):
+def attach(obj, ocean, camera, width, threshold, engine):
     """Put the cascade surface into obj's water material: its normal, foam and roughness drive
     the "Ocean Water" group. Returns the material."""
     mat = material.ensure_water_material(obj.ocean_gerstner)
@@ -349,7 +360,8 @@ def attach(obj, ocean, camera, width, threshold):
     group = bpy.data.node_groups.get(name)
     if group is None or group.bl_idname != "ShaderNodeTree":
         group = bpy.data.node_groups.new(name, "ShaderNodeTree")
-    _build_surface(group, obj, ocean, pixel_mask_distances(ocean, camera, width), threshold)
+    distances = pixel_mask_distances(ocean, camera, width, engine)
+    _build_surface(group, obj, ocean, distances, threshold)
     tree = mat.node_tree
     node = tree.nodes.get(NODE)
     if node is None:
