@@ -118,30 +118,17 @@ def test_the_shader_s_foam_threshold_is_the_one_for_monahan_s_whitecaps(scene):
     assert 0.9 < start.inputs[0].default_value < 1.0  # 10 m/s: W ≈ 1 % (core test: 0.93-0.96)
 
 
-def _fade_distances(group):
-    """log2(D) constants of the shader's fades: the SUBTRACT nodes whose input 1 is log2(d)."""
-    return sorted(
-        n.inputs[0].default_value
-        for n in group.nodes
-        if n.bl_idname == "ShaderNodeMath"
-        and n.operation == "SUBTRACT"
-        and n.inputs[1].links
-        and n.inputs[1].links[0].from_node.operation == "LOGARITHM"
-    )
-
-
-def test_the_shader_reads_the_detail_levels_and_fades_by_engine(scene):
+def test_the_shader_reads_the_detail_levels_and_fades_them_by_stretched_footprint(scene):
     """The detail image is sampled once per level at uv = rest/L_level (+ ½ texel) and holds
-    the live slopes; every cascade ≥ 1 and level fades at its own distance, 16× further in
-    Cycles than in EEVEE (module docstring of blender/cascade_textures.py)."""
+    the live slopes; every cascade ≥ 1 and level fades at log2(D/d') with D its half-wave
+    distance face-on and d' the view distance over |incoming · normal| (a grazing view's
+    stretched footprint)."""
     import bpy
 
-    from ocean_gerstner import cli
     from ocean_gerstner.blender import cascade_textures
 
     obj = _add()
     scene.render.resolution_x, scene.render.resolution_percentage = 960, 100
-    cli.configure(scene, "CYCLES", (960, 540), 4, (1, 1), False)
     scene.frame_set(2)
     ocean = _engine(obj)
     group = bpy.data.node_groups[f"{obj.name} Cascade Surface"]
@@ -155,14 +142,30 @@ def test_the_shader_reads_the_detail_levels_and_fades_by_engine(scene):
     pixels = np.empty(128 * 128 * 4, np.float32)
     bpy.data.images[name].pixels.foreach_get(pixels)
     assert np.abs(pixels).max() > 0.05  # the slopes of this frame, not an empty image
+    fades = [
+        n
+        for n in group.nodes
+        if n.bl_idname == "ShaderNodeMath"
+        and n.operation == "SUBTRACT"
+        and n.inputs[1].links
+        and n.inputs[1].links[0].from_node.operation == "LOGARITHM"
+    ]
     lows = [b[0] for b in ocean.bands[1:]] + [lv.band[0] for lv in ocean.detail.levels]
     per_metre = 2.0 * math.tan(scene.camera.data.angle / 2.0) / 960
-    eevee = sorted(math.log2(math.pi / (k * per_metre)) for k in lows)
-    assert _fade_distances(group) == pytest.approx([v + 4.0 for v in eevee])  # log2(16) = 4
-    cli.configure(scene, "EEVEE", (960, 540), 4, (1, 1), False)
-    scene.frame_set(3)
-    group = bpy.data.node_groups[f"{obj.name} Cascade Surface"]
-    assert _fade_distances(group) == pytest.approx(eevee)
+    want = sorted(math.log2(math.pi / (k * per_metre)) for k in lows)
+    assert sorted(n.inputs[0].default_value for n in fades) == pytest.approx(want)
+    log = fades[0].inputs[1].links[0].from_node
+    stretched = log.inputs[0].links[0].from_node  # d / max(|I·N|, 1e-3)
+    assert stretched.operation == "DIVIDE"
+    assert stretched.inputs[0].links[0].from_socket.name == "View Distance"
+    clamp = stretched.inputs[1].links[0].from_node
+    assert clamp.operation == "MAXIMUM" and clamp.inputs[1].default_value == pytest.approx(1e-3)
+    dot = clamp.inputs[0].links[0].from_node.inputs[0].links[0].from_node
+    assert dot.operation == "DOT_PRODUCT"
+    assert {link.from_socket.name for s in dot.inputs[:2] for link in s.links} == {
+        "Incoming",
+        "Normal",
+    }
 
 
 def test_renders_use_the_viewport_grids_and_fft_keeps_its_render_resolution(scene, monkeypatch):

@@ -9,19 +9,19 @@ at the pixel's rest position with the blend (and its ∂Φ terms) and assembles 
 Jacobian as core.cascades.assemble does: close-up detail needs no dense vertices. The detail
 image's levels (core.detail) add their slopes to ∂h/∂x, ∂h/∂y there: they shade only. A cascade or
 detail level is faded out where the pixel footprint outgrows its longest wave (mask
-log2(D_c/d) over view distance d, the pixel twin of core.horizon.cascade_masks), and the GGX
-roughness carries the slope variance the shown cascades miss: mss_r(d) = target −
-Σ_c mask_c(d)·mss_c (core.slopes), so shown + roughness is the Elfouhaily/Cox–Munk total at
-every distance. Isotropic: α² = mss_r, Blender's r = α^½.
+log2(D_c/d') over d' = view distance / |incoming · normal|, the pixel twin of
+core.horizon.cascade_masks), and the GGX roughness carries the slope variance the shown
+cascades miss: mss_r = target − Σ_c mask_c·mss_c (core.slopes), so shown + roughness is the
+Elfouhaily/Cox–Munk total at every distance. Isotropic: α² = mss_r, Blender's r = α^½.
 
-Where it fades depends on the engine. EEVEE's mipmaps average a texture away once a pixel
-spans half its longest wave, so there the roughness must take over (D_c: half a wave per
-pixel). Cycles filters no texture: it supersamples the pixel, which integrates the shown slopes
-correctly however many waves a pixel spans. There the hand-over itself was visible: explicit
-normals and a GGX lobe of the same mss shade a grazing view differently (darker water before
-it, a lighter band after), a seam parallel to the horizon 100–240 m out in the calm lake's 2 m
-shot. So Cycles keeps the textures until a pixel spans 8 of the longest waves (CYCLES_FADE = 16
-× D_c, fade from 4), which puts the hand-over within a few pixels of the horizon.
+Why d' and not the distance: a grazing view stretches the pixel's footprint on the water by
+1/sin(elevation) along the view, so the pixel spans that many more waves (and EEVEE's mipmaps
+average them away that much sooner). And where the waves' slopes are not small against the
+elevation, explicit normals shade wrongly: they have no masking, which a GGX lobe of the same
+mss has (Smith). Faded by the distance alone, the calm lake's detail (slopes of 3°) went on as
+normal maps out to 240 m from a camera 2 m up, at elevations of 0.5–1°, and handed over to the
+roughness there with a visible band parallel to the horizon; with d' it hands over 11–22 m out,
+at 5–10°.
 """
 
 import math
@@ -73,17 +73,12 @@ def _footprint_per_metre(camera, width):
     return 2.0 * math.tan(fov / 2.0) / width
 
 
-CYCLES_FADE = 16.0  # Cycles: textures fade out where a pixel spans 8 longest waves, not ½
-
-
-def pixel_mask_distances(ocean, camera=None, width=1920, engine="CYCLES"):
+def pixel_mask_distances(ocean, camera=None, width=1920):
     """D_c (m) per cascade: cascade c ≥ 1 shows fully below D_c/2 and fades out at D_c, where a
     pixel (of the camera's field of view, else Blender's default 50 mm lens, and `width` pixels)
-    spans half its longest wave (EEVEE), or CYCLES_FADE times further (Cycles; see the module
-    docstring). None for the largest (always shown). Then the same for each detail level."""
+    seen face-on spans half its longest wave. None for the largest (always shown). Then the
+    same for each detail level."""
     per_metre = _footprint_per_metre(camera, width)
-    if engine == "CYCLES":
-        per_metre /= CYCLES_FADE
     lows = [k_min for k_min, _ in ocean.bands[1:]] + [lv.band[0] for lv in ocean.detail.levels]
     return [None] + [math.pi / (k_min * per_metre) for k_min in lows]
 
@@ -103,8 +98,9 @@ def cascade_mss(ocean):
 
 
 def roughness_at(ocean, distance, mask_distances):
-    """Blender roughness the material gives at view distance `distance` (m): the same formula
-    as its nodes, for tests and the panel."""
+    """Blender roughness the material gives at view distance `distance` (m) seen face-on (a
+    grazing view fades the textures sooner: module docstring): the same formula as its nodes,
+    for tests and the panel."""
     target, parts = cascade_mss(ocean)
     shown = parts[0]
     for d_c, mss in zip(mask_distances[1:], parts[1:], strict=True):
@@ -147,7 +143,11 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
 
     rest = attr(REST_ATTR, -2000, 0)
     distance = out(b.node("ShaderNodeCameraData", -2000, 400), "View Distance")
-    log_d = b.math("LOGARITHM", distance, 2.0, -1800, 400)
+    geometry = b.node("ShaderNodeNewGeometry", -2200, 600)
+    facing = b.vmath("DOT_PRODUCT", out(geometry, "Incoming"), out(geometry, "Normal"), -2000, 600)
+    sine = b.math("MAXIMUM", b.math("ABSOLUTE", facing, None, -1900, 600), 1e-3, -1900, 500)
+    stretched = b.math("DIVIDE", distance, sine, -1800, 500)  # d' (module docstring)
+    log_d = b.math("LOGARITHM", stretched, 2.0, -1800, 400)
     target, parts = cascade_mss(ocean)
 
     def sample_image(name, size, n, x, y, shift=(0.0, 0.0)):
@@ -349,7 +349,7 @@ def _build_surface(group, obj, ocean, mask_distances, threshold):
     b.link(rough, group_output(gout, "Roughness"))
 
 
-def attach(obj, ocean, camera, width, threshold, engine):
+def attach(obj, ocean, camera, width, threshold):
     """Put the cascade surface into obj's water material: its normal, foam and roughness drive
     the "Ocean Water" group. Returns the material."""
     mat = material.ensure_water_material(obj.ocean_gerstner)
@@ -360,8 +360,7 @@ def attach(obj, ocean, camera, width, threshold, engine):
     group = bpy.data.node_groups.get(name)
     if group is None or group.bl_idname != "ShaderNodeTree":
         group = bpy.data.node_groups.new(name, "ShaderNodeTree")
-    distances = pixel_mask_distances(ocean, camera, width, engine)
-    _build_surface(group, obj, ocean, distances, threshold)
+    _build_surface(group, obj, ocean, pixel_mask_distances(ocean, camera, width), threshold)
     tree = mat.node_tree
     node = tree.nodes.get(NODE)
     if node is None:

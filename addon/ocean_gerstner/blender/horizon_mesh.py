@@ -166,13 +166,13 @@ def update(obj, scene, state, engine_key, engine, t, force, render):
         mesh.update()
         h.image_key = image_key
     width = scene.render.resolution_x * scene.render.resolution_percentage // 100
-    shading_key = (engine_key, scene.camera, width, s.foam_enabled, scene.render.engine)
+    shading_key = (engine_key, scene.camera, width, s.foam_enabled)
     shading = h.shading_key != shading_key or not cascade_textures.attached(obj)
     if shading:
         # Foam covers Monahan's whitecap fraction at the sea's wind (no fixed threshold can:
         # core.cascades.CascadeOcean.whitecap_threshold); without foam the value is unused.
         threshold = ocean.whitecap_threshold() if s.foam_enabled else s.foam_threshold
-        cascade_textures.attach(obj, ocean, scene.camera, width, threshold, scene.render.engine)
+        cascade_textures.attach(obj, ocean, scene.camera, width, threshold)
         _drop_legacy_modifier(obj)
         _far_sea(obj, hidden=True)
         h.shading_key = shading_key
