@@ -110,3 +110,13 @@ def test_the_detail_counts_in_the_memory_estimate():
     assert need > 2 * 128**2 * 48  # two tiles' tables
     with pytest.raises(ValueError, match="memory budget"):
         CascadeOcean(P, resolutions=(64, 64, 64), memory_budget=1)
+
+
+def test_the_model_names_its_detail_tiles():
+    from ocean_gerstner.core import models
+
+    detail = models.CascadeModel.choose_detail(P, 1.0, 0)
+    ocean = models.CascadeModel(detail, 0.5).ocean
+    text = models.CascadeModel.describe(detail)
+    sizes = ", ".join(f"{lv.size:.4g} m" for lv in ocean.detail.levels)
+    assert text.endswith(f"; normal detail {sizes}") and len(ocean.detail.levels) == 2

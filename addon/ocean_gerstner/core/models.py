@@ -448,7 +448,8 @@ class CascadeModel(WaveModel):
     def describe(cls, detail):
         ocean = _cascade_ocean(detail.params, detail.count, detail.largest)
         tiles = ", ".join(f"{s:.4g} m" for s in ocean.sizes)
-        return f"{detail.count} cascades: {tiles}"
+        levels = ", ".join(f"{lv.size:.4g} m" for lv in ocean.detail.levels)
+        return f"{detail.count} cascades: {tiles}" + (f"; normal detail {levels}" if levels else "")
 
     def prepare(self, points_xy):
         spacing = self.detail.vertex_spacing
