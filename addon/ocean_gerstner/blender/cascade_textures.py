@@ -20,8 +20,8 @@ average them away that much sooner). And where the waves' slopes are not small a
 elevation, explicit normals shade wrongly: they have no masking, which a GGX lobe of the same
 mss has (Smith). Faded by the distance alone, the calm lake's detail (slopes of 3°) went on as
 normal maps out to 240 m from a camera 2 m up, at elevations of 0.5–1°, and handed over to the
-roughness there with a visible band parallel to the horizon; with d' it hands over 11–22 m out,
-at 5–10°.
+roughness there with a visible band parallel to the horizon; with d' it hands over 15–22 m out,
+at 5–8° (at 960 pixels across).
 """
 
 import math
