@@ -45,6 +45,13 @@ def default_jobs():
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 
 
+# glibc's malloc returns a large block (a frame's FFT and EXR buffers, 0.5-3 MB) to the kernel
+# on free and maps it afresh, page fault by page fault, at the next frame; a worker's heap
+# keeping them cuts its CPU per frame by about a tenth (bench/results.md, bake section).
+# Other C libraries ignore the variables.
+_WORKER_ENV = {"MALLOC_MMAP_THRESHOLD_": str(64 << 20), "MALLOC_TRIM_THRESHOLD_": str(256 << 20)}
+
+
 def _command():
     folder = str(pathlib.Path(__file__).parent)
     return [sys.executable, "-c", _BOOT, _PACKAGE, folder, json.dumps(sys.path)]
@@ -60,7 +67,11 @@ def run(job, precision, jobs, progress=None):
         for i, part in enumerate(job.split(jobs)):
             errors = tempfile.TemporaryFile()  # a file, not a pipe: a chatty worker never blocks
             proc = subprocess.Popen(
-                _command(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=errors
+                _command(),
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=errors,
+                env={**os.environ, **_WORKER_ENV},
             )
             proc.errors = errors
             workers.append(proc)

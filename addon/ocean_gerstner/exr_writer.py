@@ -10,6 +10,7 @@ deterministic); Blender decodes identical pixels from either writer. Where the p
 missing (the add-on run from source without it), blender/bake.py writes with Blender.
 """
 
+import ctypes
 import os
 
 import numpy as np
@@ -22,6 +23,22 @@ except ImportError:
     OpenEXR = None
 
 TYPES = {"half": np.float16, "float": np.float32}
+# zlib level 1 for ZIP: a 256² frame's files compress in 8.6 ms instead of 14 ms and grow 5 %
+# (bench/results.md, bake section). OpenEXR's C API sets it (exr_set_default_zip_compression_level);
+# the package's Python API has no setting, so it is called in the package's own library where
+# that exports it (the Linux wheels do), else the files keep the library's default level.
+ZIP_LEVEL = 1
+
+
+def _set_zip_level(level):
+    try:
+        ctypes.CDLL(OpenEXR.__file__).exr_set_default_zip_compression_level(ctypes.c_int(level))
+    except (OSError, AttributeError):
+        return False
+    return True
+
+
+ZIP_LEVEL_SET = OpenEXR is not None and _set_zip_level(ZIP_LEVEL)
 
 
 def available():

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from bpy_session import ROOT, read_png, run_python
+from bpy_session import ROOT, attribute, read_png, run_python
 
 from ocean_gerstner import bake_files
 
@@ -40,6 +40,43 @@ def _exrs(folder):
     return sorted(p.name for p in folder.iterdir() if p.suffix == ".exr")
 
 
+def _unit_from_octahedral(uv):
+    """The inverse of the octahedral map as Meyer et al. (2010) print it, written here apart
+    from the code: inside the diamond n ∝ (u, v, 1 − |u| − |v|); in a corner the point folds
+    back, (x, y) = (1 − |v|, 1 − |u|)·sign(u, v) with the same z; then normalised."""
+    u, v = uv[..., 0].astype(np.float64), uv[..., 1].astype(np.float64)
+    z = 1.0 - np.abs(u) - np.abs(v)
+    corner = z < 0
+    sx, sy = np.where(u >= 0, 1.0, -1.0), np.where(v >= 0, 1.0, -1.0)
+    x = np.where(corner, (1.0 - np.abs(v)) * sx, u)
+    y = np.where(corner, (1.0 - np.abs(u)) * sy, v)
+    n = np.stack([x, y, z], axis=-1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def test_octahedral_normals_round_trip_over_the_whole_sphere():
+    """bake_frames.octahedral against the independent inverse above, for random unit vectors
+    of both hemispheres, the poles and the equator; the coordinates stay in [-1, 1]² and the
+    upper hemisphere inside the diamond."""
+    from ocean_gerstner import bake_frames
+
+    rng = np.random.default_rng(7)
+    n = rng.standard_normal((20000, 3))
+    n = np.concatenate([n, [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, -1, 0], [0.6, 0.8, 0]]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    uv = bake_frames.octahedral(n)
+    assert uv.shape == (len(n), 2) and np.abs(uv).max() <= 1.0
+    up = n[:, 2] > 0
+    assert np.all(np.abs(uv[up]).sum(axis=1) <= 1.0 + 1e-6)
+    err = np.linalg.norm(_unit_from_octahedral(uv) - n, axis=1).max()
+    print(f"octahedral round trip: max |Δn| = {err:.2g}")
+    assert err < 1e-6
+    # in half float (the default bake) the normal stays within 0.1°
+    half = _unit_from_octahedral(uv.astype(np.float16))
+    angle = np.degrees(np.arccos(np.clip(np.sum(half * n, axis=1), -1, 1))).max()
+    assert angle < 0.1, angle
+
+
 @pytest.mark.parametrize("model", ["FFT", "GERSTNER"])
 def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
     from ocean_gerstner import translate
@@ -51,7 +88,7 @@ def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
     manifest = bake.bake(obj, scene, precision="float")
     folder = path.parent / "ocean_bake" / obj.name
     assert manifest["frames"] == list(FRAMES) and manifest["fps"] == 24
-    assert manifest["fields"] == ["displacement", "normal", "foam"]
+    assert manifest["fields"] == ["displacement", "normal"]  # the normal file holds the foam
     assert json.loads((folder / "bake.json").read_text()) == manifest
     assert _exrs(folder) == sorted(
         f"{f}_c0_{i:04d}.exr" for f in manifest["fields"] for i in range(1, 13)
@@ -63,7 +100,11 @@ def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
     n = manifest["cascades"][0]["resolution"]
     t = translate.ocean_time(7, 24.0, s)
     if model == "FFT" and manifest["cascades"][0]["tiled"]:
-        want = engine.ocean.evaluate(t, ("displacement", "normal"))
+        want = engine.ocean.evaluate(t, ("displacement", "normal", "jacobian"))
+        # the foam: coverage of J, held and faded over the lattice times before t (core.foam)
+        want["foam"] = engine.tile_foam_history(s.foam_threshold, s.foam_decay_time)(
+            t, want["jacobian"].astype(np.float32)
+        )
     elif model == "FFT":  # 64 vertices between the tile's nodes: the Fourier sum at each vertex
         from ocean_gerstner.core import query
 
@@ -82,12 +123,46 @@ def test_baked_files_hold_the_cores_fields(scene, tmp_path, model):
         px = read_png(folder / bake_files.field_file(field, 7))  # [y, x]
         got = px.transpose(1, 0, 2)
         assert got.shape == (n, n, 3)
+        if field == "normal":
+            if "foam" in want:
+                assert np.abs(got[..., 2] - want["foam"]).max() < 1e-6
+                assert want["foam"].max() > 0.5  # the frame has foam to compare
+            got = _unit_from_octahedral(got[..., :2])
         err = np.abs(got - want[field]).max()
         print(f"{model} {field}: max |EXR − core| = {err:.2g}")
         assert err < 1e-5 * max(1.0, np.abs(want[field]).max())
 
 
-def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
+def test_baked_playback_decodes_every_normal_folded_crests_included(scene, tmp_path):
+    """The Ocean Bake modifier's normals (Geometry Nodes decoding the octahedral file) and foam
+    equal the live updater's at every vertex of a sea chopped until its crests fold, where the
+    normal points down (z < 0) and a normal file of x and y alone would lose it."""
+    import bpy
+
+    from ocean_gerstner.blender import bake, playback
+
+    path, obj, scene = _ocean_blend(tmp_path, choppiness=10.0)
+    scene.frame_set(7)
+    live_normal = attribute(obj, "ocean_normal", 3).astype(np.float64)
+    live_foam = attribute(obj, "ocean_foam", 1)
+    folded = live_normal[:, 2] < 0
+    assert folded.sum() >= 10, folded.sum()  # the test needs folded crests
+    bake.bake(obj, scene, frames=(7, 7), precision="float")
+    playback.use_baked(obj, scene)
+    scene.frame_set(7)
+    data = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    got = np.empty(len(data.vertices) * 3, np.float32)
+    data.attributes["ocean_normal"].data.foreach_get("vector", got)
+    got = got.reshape(-1, 3)
+    foam = np.empty(len(data.vertices), np.float32)
+    data.attributes["ocean_foam"].data.foreach_get("value", foam)
+    err = np.linalg.norm(got - live_normal, axis=1)
+    print(
+        f"{folded.sum()} folded of {len(err)}: max |Δn| {err.max():.2g}, there {err[folded].max():.2g}"
+    )
+    assert err.max() < 1e-5 and np.all(got[folded, 2] < 0)
+    assert np.abs(foam - live_foam).max() < 1e-6 and live_foam.max() > 0.5
+
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path)
@@ -130,7 +205,7 @@ def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
     assert proc.returncode == 0, proc.stderr
     names = _exrs(one)
     folders = (one, four, three, jobs, default)
-    assert len(names) == 36 and all(_exrs(d) == names for d in folders)
+    assert len(names) == 24 and all(_exrs(d) == names for d in folders)
     same = all(len({(d / n).read_bytes() for d in folders}) == 1 for n in names)
     print(
         f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 3 and 4 worker processes and "
@@ -152,9 +227,7 @@ def test_a_rerun_skips_complete_frames(scene, tmp_path):
     assert done == [5]
     after = {p.name: p.stat().st_mtime_ns for p in folder.iterdir()}
     changed = {n for n in after if after[n] != before.get(n)}
-    assert changed <= {f"{f}_c0_0005.exr" for f in ("displacement", "normal", "foam")} | {
-        "bake.json"
-    }
+    assert changed <= {f"{f}_c0_0005.exr" for f in ("displacement", "normal")} | {"bake.json"}
 
 
 def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
@@ -174,7 +247,7 @@ def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
     proc.wait(timeout=30)
     folder = path.parent / "ocean_bake" / obj.name
     names = _exrs(folder)
-    assert 0 < len(names) < 3 * 400
+    assert 0 < len(names) < 2 * 400
     n = json.loads((folder / "bake.json").read_text())["cascades"][0]["resolution"]
     for name in names:  # every file a whole image of the bake's size
         px = read_png(folder / name)
@@ -186,7 +259,7 @@ def test_a_killed_bake_leaves_only_complete_frames_and_resumes(scene, tmp_path):
     while any(bake_files.alive(pid) for pid in pids) and time.monotonic() < deadline:
         time.sleep(0.05)
     scene.frame_end = 40
-    fields, frames = ("displacement", "normal", "foam"), range(1, 41)
+    fields, frames = ("displacement", "normal"), range(1, 41)
     kept = set(frames) - set(bake_files.missing_frames(folder, [(f, 0) for f in fields], frames))
     assert len(kept) >= 15  # about 20 frames were reported complete
     done = []
@@ -245,7 +318,7 @@ def test_a_failing_worker_is_named_and_leaves_whole_files(scene, tmp_path):
     done = []
     bake.bake(obj, scene, folder=str(folder), jobs=2, progress=lambda d, t, f: done.append(f))
     print(f"{len(exrs)} whole files kept after the failure; the re-run wrote frames {done}")
-    assert 7 in done and len(_exrs(folder)) == 36
+    assert 7 in done and len(_exrs(folder)) == 24
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]
 
 
@@ -264,7 +337,7 @@ def test_both_writers_give_blender_the_same_pixels(scene, tmp_path, monkeypatch)
             blender = tmp_path / f"blender-{precision}"
             bake.bake(obj, scene, frames=(4, 5), folder=str(blender), precision=precision)
         names = _exrs(ours)
-        assert names == _exrs(blender) and len(names) == 6
+        assert names == _exrs(blender) and len(names) == 4
         for name in names:
             a, b = read_png(ours / name), read_png(blender / name)
             assert np.array_equal(a, b), (precision, name, np.abs(a - b).max())
@@ -283,7 +356,7 @@ def test_a_bake_of_other_settings_is_not_mixed_in(scene, tmp_path):
     with pytest.raises(bake.BakeError, match="holds a bake of other settings"):
         bake.bake(obj, scene, frames=(1, 2), folder=folder)
     bake.bake(obj, scene, frames=(1, 3), folder=folder, overwrite=True)
-    assert len(_exrs(tmp_path / "b")) == 9
+    assert len(_exrs(tmp_path / "b")) == 6
 
 
 def test_the_operator_bakes_and_reports_failures(scene, tmp_path):
@@ -291,7 +364,7 @@ def test_the_operator_bakes_and_reports_failures(scene, tmp_path):
 
     path, obj, scene = _ocean_blend(tmp_path)
     assert bpy.ops.ocean_gerstner.bake() == {"FINISHED"}
-    assert len(_exrs(path.parent / "ocean_bake" / obj.name)) == 36
+    assert len(_exrs(path.parent / "ocean_bake" / obj.name)) == 24
     bpy.ops.wm.read_factory_settings(use_empty=True)
     assert bpy.ops.ocean_gerstner.add(preset="calm_lake") == {"FINISHED"}
     with pytest.raises(RuntimeError, match="save the file first"):  # an unsaved .blend
@@ -316,7 +389,7 @@ def test_cli_bake_prints_progress_and_refuses_bad_input(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "frame 3/3" in proc.stdout and "frames/s" in proc.stdout
-    assert len(_exrs(out)) == 6  # calm_lake: displacement and normal (no foam)
+    assert len(_exrs(out)) == 6  # displacement and normal (with the foam, none on calm_lake)
     proc = run_python(
         [
             "-m",

@@ -159,9 +159,9 @@ def test_missing_corrupt_and_stale_bakes_are_named(scene, tmp_path):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
     assert obj.ocean_gerstner.playback == "LIVE" and not obj.modifiers  # nothing changed
     (tmp_path / "aside.exr").rename(missing)
-    corrupt = folder / bake_files.field_file("foam", 6)
+    corrupt = folder / bake_files.field_file("displacement", 6)
     corrupt.write_bytes(corrupt.read_bytes()[:200])
-    with pytest.raises(RuntimeError, match=r"foam_c0_0006\.exr' is corrupt"):
+    with pytest.raises(RuntimeError, match=r"displacement_c0_0006\.exr' is corrupt"):
         bpy.ops.ocean_gerstner.playback(mode="BAKED")
     corrupt.unlink()
     bake.bake(obj, scene)  # resumes the one frame

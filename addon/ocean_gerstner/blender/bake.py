@@ -3,12 +3,12 @@
 Per frame and field: `<dir>/<field>_c<k>_####.exr` with `<dir>` = `//ocean_bake/<object>/`
 beside the .blend (k = cascade index: 0, one tile; FFT Cascades bake one displacement and one
 slope image per cascade instead, cascade_bake.py). Fields are those the scene uses:
-displacement xyz, the unit normal, foam (with persistence) and, with a floor showing them,
-caustics. A tiled model (FFT) whose vertices sit on its nodes bakes its periodic tile
-([x, y] = node (x·L/N, y·L/N)); other meshes and models bake the vertex grid ([i, j] = vertex
-i·n + j). `bake.json` records the
-parameters, frame range, fps, fields, cascades and a checksum of everything the pixels depend
-on; a bake whose checksum differs from the current settings is stale.
+displacement xyz, the unit normal with the foam (with persistence) in the same file (CHANNELS)
+and, with a floor showing them, caustics. A tiled model (FFT) whose vertices sit on its nodes
+bakes its periodic tile ([x, y] = node (x·L/N, y·L/N)); other meshes and models bake the vertex
+grid ([i, j] = vertex i·n + j). `bake.json` records the parameters, frame range, fps, fields,
+cascades and a checksum of everything the pixels depend on; a bake whose checksum differs from
+the current settings is stale.
 
 The EXR writer is the OpenEXR package (exr_writer.py, why there), and the frames are split over
 worker processes (bake_pool.py) that never import bpy. Without the package the bake runs in
@@ -50,6 +50,13 @@ DEPTHS = {"half": "16", "float": "32"}
 # Frames a worker process must have before the default splits a bake: one costs about as much
 # as a worker's start (a fresh Python importing numpy and the engine, about 0.3 s).
 FRAMES_PER_WORKER = 16
+# What the R, G, B of each file hold (bake_frames.normal_file), recorded in the manifest.
+CHANNELS = {
+    "displacement": "x, y, z offset from the rest position (m)",
+    "normal": "unit normal in octahedral coordinates u, v (n / (|x| + |y| + |z|), the lower "
+    "hemisphere folded onto the corners); foam in [0, 1] (0 without foam)",
+    "caustics": "caustic intensity on the floor (grey)",
+}
 _WRITER_SCENE = "ocean_gerstner bake writer"
 _IMAGE = "ocean_gerstner bake buffer"
 
@@ -88,8 +95,7 @@ class Plan:
         # a textured model's floor shows no caustics (the live updater computes none for it)
         self.caustics = floor.caustics_wanted(obj, rendering=True) and not self.model.textured
         self.sun = tuple(sun.scene_sun(scene)) if self.caustics else None
-        self.fields = ("displacement", "normal") + ("foam",) * (self.foam is not None)
-        self.fields += ("caustics",) * self.caustics
+        self.fields = ("displacement", "normal") + ("caustics",) * self.caustics
         self.entries = [(field, 0) for field in self.fields]  # (field, cascade) per frame
         if self.model.textured:  # images per cascade, no mesh (blender/cascade_bake.py)
             self.fields = cascade_bake.FIELDS
@@ -118,6 +124,8 @@ class Plan:
         }
         if self.model.textured:  # a bake made before the detail images is stale
             settings["files"] = self.entries
+        else:  # and one made before the normal file held octahedral normals and the foam
+            settings["channels"] = CHANNELS
         text = json.dumps(settings, sort_keys=True, default=repr)
         self.checksum = hashlib.sha256(text.encode()).hexdigest()
         self.parameters = {
@@ -177,6 +185,8 @@ class Plan:
         }
         if self.model.textured:
             manifest.update(cascade_bake.manifest_entries(self))
+        else:
+            manifest["channels"] = {f: CHANNELS[f] for f in self.fields}
         return manifest
 
     @property

@@ -5,8 +5,9 @@ nodes only, so its .blend renders on a Blender without this add-on.
 - A Geometry Nodes modifier ("Ocean Bake") reads the baked image sequences with GN's Image
   Texture node, whose Frame input (measured on 4.2.23 and 5.0.1: it selects the file's frame
   number of a SEQUENCE image; a missing file reads 0, no crash) is the scene frame (wrapped
-  into the baked range for a loop); it displaces the grid and stores the normal and foam as
-  the `ocean_normal` / `ocean_foam` point attributes the water material already reads.
+  into the baked range for a loop); it displaces the grid and stores the normal (decoded from
+  its octahedral coordinates) and the foam of the "normal" file as the `ocean_normal` /
+  `ocean_foam` point attributes the water material already reads.
 - The floor's caustic Image Texture shows the caustics sequence (auto refresh, frame offset).
 
 Images sample the tile at (x/L + 1/2N) (REPEAT) for a tiled bake, the vertex grid at its pixel
@@ -25,7 +26,7 @@ from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
 MODIFIER = sequences.MODIFIER
-ATTRIBUTES = {"normal": ocean_mesh.NORMAL_ATTR, "foam": ocean_mesh.FOAM_ATTR}
+NORMAL_ATTR, FOAM_ATTR = ocean_mesh.NORMAL_ATTR, ocean_mesh.FOAM_ATTR
 
 
 def folder_of(obj):
@@ -173,17 +174,10 @@ def _node_group(obj, manifest, images):
     # Position field would be the displaced one).
     geometry = gin.outputs[0]
     x = -200
-    for field in ("normal", "foam"):
-        if field not in images:
-            continue
-        value = texture(field, -300 if field == "normal" else -600)
-        store = b.node("GeometryNodeStoreNamedAttribute", x, 0, domain="POINT")
-        store.data_type = "FLOAT_VECTOR" if field == "normal" else "FLOAT"
-        inp(store, "Name").default_value = ATTRIBUTES[field]
-        if field == "normal":  # bilinear blends of unit vectors are a little short
-            norm = b.node("ShaderNodeVectorMath", x - 150, -300, operation="NORMALIZE")
-            b.link(value, inp(norm, "Vector"))
-            value = out(norm, "Vector")
+    normal, foam = _normal_and_foam(b, texture("normal", -300), -450, -300)
+    for name, value, kind in ((NORMAL_ATTR, normal, "FLOAT_VECTOR"), (FOAM_ATTR, foam, "FLOAT")):
+        store = b.node("GeometryNodeStoreNamedAttribute", x, 0, domain="POINT", data_type=kind)
+        inp(store, "Name").default_value = name
         b.link(geometry, inp(store, "Geometry"))
         b.link(value, inp(store, "Value"))
         geometry = out(store, "Geometry")
@@ -194,6 +188,30 @@ def _node_group(obj, manifest, images):
     geometry = out(setpos, "Geometry")
     b.link(geometry, gout.inputs[0])
     return group
+
+
+def _normal_and_foam(b, color, x, y):
+    """The unit normal and the foam of a "normal" file's pixel (`color`: u, v, foam), decoding
+    bake_frames.octahedral: n = (u, v, z) with z = 1 − |u| − |v|; where z < 0 (the folded
+    corners) u and v move towards the axes by −z each; then normalised (which also lengthens the
+    bilinear blends of neighbouring pixels)."""
+    sep = b.node("ShaderNodeSeparateXYZ", x - 900, y)
+    b.link(color, inp(sep, "Vector"))
+    u, v = out(sep, "X"), out(sep, "Y")
+    z = b.math("SUBTRACT", 1.0, b.math("ADD", b.math("ABSOLUTE", u), b.math("ABSOLUTE", v)))
+    fold = b.math("MINIMUM", z, 0.0, x - 600, y - 150)  # −(how far past the diamond)
+    xyz = b.node("ShaderNodeCombineXYZ", x - 300, y)
+    for component, target in ((u, "X"), (v, "Y")):
+        shift = b.node("ShaderNodeMath", x - 450, y, operation="MULTIPLY_ADD")
+        for identifier, value in zip(
+            ("Value", "Value_001", "Value_002"),
+            (b.math("SIGN", component), fold, component),
+            strict=True,
+        ):
+            b.link(value, inp(shift, identifier))
+        b.link(out(shift, "Value"), inp(xyz, target))
+    b.link(z, inp(xyz, "Z"))
+    return b.vmath("NORMALIZE", out(xyz, "Vector"), x=x - 150, y=y), out(sep, "Z")
 
 
 def _show_caustics(obj, image, manifest):
