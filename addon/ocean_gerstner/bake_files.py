@@ -17,6 +17,24 @@ def field_file(field, frame, cascade=0):
     return f"{field}_c{cascade}_{frame:04d}.exr"
 
 
+DETAIL = "detail"  # FFT Cascades' detail image (blender/cascade_bake.py)
+
+
+def frame_entries(layout):
+    """(field, cascade index, pixels per side) of each file of one baked frame, in writing order
+    (bake_frames.py): every field of every cascade, then the detail image where the sea has one.
+    `layout`: a bake manifest, or its "fields", "cascades" and "detail" alone."""
+    files = [
+        (field, c["index"], c["resolution"])
+        for c in layout["cascades"]
+        for field in layout["fields"]
+    ]
+    detail = layout.get("detail")
+    if detail:
+        files.append((DETAIL, 0, detail["resolution"]))
+    return files
+
+
 def frame_files(entries, frame):
     """The file names of one baked frame: one per (field, cascade index) of `entries`."""
     return [field_file(field, frame, c) for field, c in entries]

@@ -66,8 +66,8 @@ def _evaluator(job):
                 for c, pair in enumerate(frames(t))
                 for field, pixels in zip(job.fields, pair, strict=True)
             ]
-            if detail:  # cascade_bake.DETAIL (bpy-free here)
-                out.append(("detail", 0, np.array(frames.detail.transpose(1, 0, 2))))
+            if detail:
+                out.append((bake_files.DETAIL, 0, np.array(frames.detail.transpose(1, 0, 2))))
             return out
 
         return images

@@ -35,6 +35,7 @@ from .. import bake_frames, bake_pool, exr_writer, translate
 from ..bake_files import (
     BakeError,
     atomic_write_text,
+    frame_entries,
     missing_frames,
     remove_orphans,
     temporary,
@@ -96,10 +97,8 @@ class Plan:
         self.caustics = floor.caustics_wanted(obj, rendering=True) and not self.model.textured
         self.sun = tuple(sun.scene_sun(scene)) if self.caustics else None
         self.fields = ("displacement", "normal") + ("caustics",) * self.caustics
-        self.entries = [(field, 0) for field in self.fields]  # (field, cascade) per frame
         if self.model.textured:  # images per cascade, no mesh (blender/cascade_bake.py)
             self.fields = cascade_bake.FIELDS
-            self.entries = cascade_bake.entries(self)
         # A tile bake plays back exactly only where the vertices sit on the tile's nodes (the
         # live mesh is the Fourier sum at its vertices, between nodes too): else the vertex grid.
         rest = ocean_mesh.rest_xy(s.size, self.n)
@@ -110,6 +109,26 @@ class Plan:
             ).on_grid
         )
         self.resolution = self.detail.params.resolution if self.tiled else self.n
+        # the manifest's "fields", "cascades", "detail" and "channels"
+        self.layout = {
+            "fields": list(self.fields),
+            "cascades": [
+                {
+                    "index": 0,
+                    "resolution": self.resolution,
+                    "tiled": self.tiled,
+                    # metres of object space one image spans, and where its pixel 0 rests
+                    "period": self.period,
+                    "origin": self.origin,
+                }
+            ],
+            "detail": None,
+            "channels": {f: CHANNELS[f] for f in self.fields if f in CHANNELS},
+        }
+        if self.model.textured:
+            self.layout.update(cascade_bake.layout(self))
+        # (field, cascade) of each file of a frame
+        self.entries = [(field, c) for field, c, _ in frame_entries(self.layout)]
         self.loop_frames = _loop_frames(s, self.fps)
         settings = {
             "format": FORMAT_VERSION,
@@ -169,24 +188,10 @@ class Plan:
             "frames": list(frames),
             "fps": self.fps,
             "loop_frames": self.loop_frames,
-            "fields": list(self.fields),
-            "cascades": [
-                {
-                    "index": 0,
-                    "resolution": self.resolution,
-                    "tiled": self.tiled,
-                    # metres of object space one image spans, and where its pixel 0 rests
-                    "period": self.period,
-                    "origin": self.origin,
-                }
-            ],
+            **self.layout,
             "precision": self.precision,
             "files": "{field}_c{cascade}_{frame:04d}.exr",
         }
-        if self.model.textured:
-            manifest.update(cascade_bake.manifest_entries(self))
-        else:
-            manifest["channels"] = {f: CHANNELS[f] for f in self.fields}
         return manifest
 
     @property

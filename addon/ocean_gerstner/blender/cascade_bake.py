@@ -12,8 +12,9 @@ No mesh is baked: the horizon mesh belongs to a viewpoint, the images to the sea
 bake_frames.py writes them; cascade_playback.py plays them.
 """
 
+from ..bake_files import DETAIL
+
 FIELDS = ("displacement", "slope")
-DETAIL = "detail"
 CHANNELS = {
     "displacement": ["λDx", "λDy", "h", "λ∂Dx/∂y"],
     "slope": ["∂h/∂x", "∂h/∂y", "λ∂Dx/∂x", "λ∂Dy/∂y"],
@@ -25,13 +26,7 @@ def _ocean(plan):
     return plan.model(plan.detail, plan.obj.ocean_gerstner.steepness).ocean
 
 
-def entries(plan):
-    """(field, cascade) of every file of one frame, in writing order (bake_frames.py)."""
-    files = [(field, c) for c in range(plan.detail.count) for field in FIELDS]
-    return files + ([(DETAIL, 0)] if _ocean(plan).detail.levels else [])
-
-
-def manifest_entries(plan):
+def layout(plan):
     """The manifest's per-cascade list, its detail levels and the channels of each field."""
     ocean = _ocean(plan)
     cascades = [

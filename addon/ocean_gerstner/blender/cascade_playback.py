@@ -15,7 +15,7 @@ scene frame).
 
 import numpy as np
 
-from .. import translate
+from .. import bake_files, translate
 from . import cascade_textures, runtime, sequences, updater
 from .cascade_bake import DETAIL, FIELDS
 from .mesh import REST_ATTR
@@ -32,7 +32,8 @@ def use_baked(obj, scene, manifest):
     with runtime.suspended():
         nodes = _material_nodes(obj, manifest)  # before the sequences replace the images they name
         images = {
-            (field, c): sequences.load(obj, field, manifest, c) for field, c in _baked(manifest)
+            (field, c): sequences.load(obj, field, manifest, c)
+            for field, c, _ in bake_files.frame_entries(manifest)
         }
         _rest_positions(obj.data)
         group = _node_group(obj, manifest, images)
@@ -126,12 +127,6 @@ def _ocean(obj):
     return runtime.of(obj.data).engine(translate.model_of(s), detail, s.steepness)[1].ocean
 
 
-def _baked(manifest):
-    """(field, cascade) of each baked sequence: both images of every cascade, and the detail."""
-    files = [(field, c["index"]) for c in manifest["cascades"] for field in FIELDS]
-    return files + ([(DETAIL, 0)] if manifest.get("detail") else [])
-
-
 def _material_nodes(obj, manifest):
     """[(Image Texture node, (field, cascade))] of the Cascade Surface group: the nodes that
     show a live cascade image, or (a re-bake) a baked sequence."""
@@ -139,7 +134,7 @@ def _material_nodes(obj, manifest):
         raise ValueError(f"{obj.name!r}: its material has no {cascade_textures.NODE!r} node")
     group = obj.active_material.node_tree.nodes[cascade_textures.NODE].node_tree
     keys = {}
-    for field, c in _baked(manifest):
+    for field, c, _ in bake_files.frame_entries(manifest):
         live = (
             cascade_textures.detail_image_name(obj)
             if field == DETAIL

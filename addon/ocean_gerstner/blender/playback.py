@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import bake_files, translate
 from ..core import caustics
-from . import bake, cascade_bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
+from . import bake, cascade_playback, exr_layout, floor, runtime, sequences, updater
 from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
@@ -51,7 +51,7 @@ def check(obj, scene, read_images=True):
             f"{manifest['checksum'][:12]}, now {plan.checksum[:12]}): re-bake"
         )
     first, last = manifest["frames"]
-    for field, index, resolution in _files(manifest):
+    for field, index, resolution in bake_files.frame_entries(manifest):
         for frame in range(first, last + 1):
             path = out_dir / bake_files.field_file(field, frame, index)
             if not path.is_file():
@@ -60,19 +60,6 @@ def check(obj, scene, read_images=True):
             path = out_dir / bake_files.field_file(field, frame, index)
             _check_readable(path, field, resolution)
     return manifest
-
-
-def _files(manifest):
-    """(field, cascade index, pixels per side) of each file a baked frame holds."""
-    files = [
-        (field, cascade["index"], cascade["resolution"])
-        for cascade in manifest["cascades"]
-        for field in manifest["fields"]
-    ]
-    detail = manifest.get("detail")
-    if detail:
-        files.append((cascade_bake.DETAIL, 0, detail["resolution"]))
-    return files
 
 
 def _check_readable(path, field, want):
