@@ -157,9 +157,7 @@ def test_baked_playback_decodes_every_normal_folded_crests_included(scene, tmp_p
     foam = np.empty(len(data.vertices), np.float32)
     data.attributes["ocean_foam"].data.foreach_get("value", foam)
     err = np.linalg.norm(got - live_normal, axis=1)
-    print(
-        f"{folded.sum()} folded of {len(err)}: max |Δn| {err.max():.2g}, there {err[folded].max():.2g}"
-    )
+    print(f"{folded.sum()} of {len(err)} folded: max |Δn| {err.max():.2g}, {err[folded].max():.2g}")
     assert err.max() < 1e-5 and np.all(got[folded, 2] < 0)
     assert np.abs(foam - live_foam).max() < 1e-6 and live_foam.max() > 0.5
 
