@@ -14,6 +14,8 @@ fast and this file also runs as a plain script (Blender's --python).
 """
 
 import argparse
+import contextlib
+import glob
 import os
 import pathlib
 import re
@@ -192,6 +194,39 @@ def configure(
     scene.render.use_lock_interface = True
 
 
+def software_gl():
+    """Whether EEVEE will draw with Mesa's software rasteriser (llvmpipe): asked for by the
+    environment, or Linux with no GPU render node (background Blender cannot ask the GPU)."""
+    if os.environ.get("LIBGL_ALWAYS_SOFTWARE", "0") not in ("", "0"):
+        return True
+    if os.environ.get("GALLIUM_DRIVER") in ("llvmpipe", "softpipe"):
+        return True
+    return sys.platform == "linux" and not glob.glob("/dev/dri/renderD*")
+
+
+@contextlib.contextmanager
+def texture_filtering(scene, log=print):
+    """For an EEVEE render on software GL, image textures without anisotropic filtering (the
+    user preference, restored afterwards). llvmpipe's anisotropic filter costs most of a frame
+    where the sea's textures meet the horizon at grazing angles: a 192×108 frame of the tropical
+    swell from 2 m took 383 s with it and 44.5 s without, with a mean pixel difference of 0.3 %
+    (the shader already fades textures by their stretched footprint). Blender never writes
+    preferences in background mode, and a GPU keeps its filtering."""
+    import bpy
+
+    system = bpy.context.preferences.system
+    old = system.anisotropic_filter
+    off = scene.render.engine != "CYCLES" and old != "FILTER_0" and software_gl()
+    if off:
+        log("EEVEE on software GL (no GPU): anisotropic texture filtering off for this render")
+        system.anisotropic_filter = "FILTER_0"
+    try:
+        yield
+    finally:
+        if off:
+            system.anisotropic_filter = old
+
+
 def add_ocean(**kwargs):
     """A fresh empty scene with the ocean the Add Ocean operator makes of `kwargs` (with its
     camera, sun and sky); RuntimeError if the operator refuses them."""
@@ -349,7 +384,8 @@ def cmd_render(args):
         if scene.camera is None:
             raise ValueError("the scene has no camera to render from")
         describe_oceans(scene)
-        render_frames(scene, args.out)
+        with texture_filtering(scene):
+            render_frames(scene, args.out)
     except (ValueError, RuntimeError, OSError) as exc:
         return _fail(str(exc))
     return 0

@@ -78,3 +78,25 @@ def test_render_says_which_froude_scale_the_report_model_uses(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     # moderate_sea's plane is 256 m: 64 times the report's 4 units, so time runs sqrt(64) slower.
     assert "Ocean: SEED_REPORT, Froude scale s = 64: lengths × 64, time × 8\n" in proc.stdout
+
+
+@pytest.mark.parametrize("software", [True, False])
+def test_eevee_on_software_gl_renders_without_anisotropic_filtering(scene, monkeypatch, software):
+    """Only EEVEE renders on software GL lose the anisotropic filter, and only while they run;
+    Cycles and a GPU keep the user's preference."""
+    import bpy
+
+    from ocean_gerstner import cli
+
+    monkeypatch.setattr(cli, "software_gl", lambda: software)
+    system = bpy.context.preferences.system
+    system.anisotropic_filter = "FILTER_4"
+    for engine in ("EEVEE", "CYCLES"):
+        cli.configure(scene, engine)
+        said = []
+        with cli.texture_filtering(scene, log=said.append):
+            during = system.anisotropic_filter
+        off = software and engine == "EEVEE"
+        assert during == ("FILTER_0" if off else "FILTER_4") and bool(said) == off
+        assert system.anisotropic_filter == "FILTER_4"
+    system.anisotropic_filter = "FILTER_2"  # Blender's default, for the tests after this one

@@ -182,6 +182,11 @@ def test_preset_scene_with_foam_and_floor_renders_water_coloured(tmp_path, engin
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "frame 5 (1/1)" in proc.stdout and "s/frame" in proc.stdout
     assert ("BLENDER_EEVEE" if engine == "EEVEE" else "CYCLES") in proc.stdout
+    # software GL (no GPU render node here): llvmpipe's anisotropic filter is off for the render
+    from ocean_gerstner import cli
+
+    filtering_off = "anisotropic texture filtering off" in proc.stdout
+    assert filtering_off == (engine == "EEVEE" and cli.software_gl()), proc.stdout
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["frame_0005.png"]
     img = read_png(tmp_path / "out" / "frame_0005.png")
     assert img.shape == (54, 96, 3) and np.all(np.isfinite(img))
