@@ -17,14 +17,14 @@ for preset in $(python -m ocean_gerstner presets | cut -d' ' -f1); do
     mv "$tmp/$preset-$engine/frame_0012.png" "docs/renders/${preset}_${engine,,}.png"
   done
 done
-# The sea to the horizon (FFT Cascades): camera heights in metres, Cycles at 960x540, EEVEE at
-# 320x180 (software GL spends over 20 min on a 960x540 frame of the cascade shader here), into
+# The sea to the horizon (FFT Cascades): camera heights in metres, both engines at 960x540 (EEVEE
+# on software GL: 35-60 s a frame here, with the CLI's anisotropic filtering off), into
 # docs/renders/<preset>_horizon_<h>m_<engine>.png. HORIZON_PRESETS restricts the presets.
 for preset in ${HORIZON_PRESETS:-$(python -m ocean_gerstner presets | cut -d' ' -f1)}; do
   for shot in CYCLES:2 CYCLES:10 CYCLES:40 CYCLES:300 EEVEE:2 EEVEE:40; do
     engine="${shot%%:*}" height="${shot##*:}"
     args=(--size 960x540 --samples 32 --denoise)
-    [ "$engine" = EEVEE ] && args=(--size 320x180 --samples 4)
+    [ "$engine" = EEVEE ] && args=(--size 960x540 --samples 16)
     python -m ocean_gerstner render --preset "$preset" --model CASCADES --engine "$engine" \
       --camera-height "$height" --frames 12 "${args[@]}" --out "$tmp/$preset-$engine-$height" \
       | tail -n 1
