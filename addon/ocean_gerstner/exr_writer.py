@@ -26,7 +26,7 @@ TYPES = {"half": np.float16, "float": np.float32}
 # zlib level 1 for ZIP: a 256² frame's files compress in 8.6 ms instead of 14 ms and grow 5 %
 # (bench/results.md, bake section). OpenEXR's C API sets it (exr_set_default_zip_compression_level);
 # the package's Python API has no setting, so it is called in the package's own library where
-# that exports it (the Linux wheels do), else the files keep the library's default level.
+# that exports it (the manylinux wheel does), else the files keep the library's default level.
 ZIP_LEVEL = 1
 
 
