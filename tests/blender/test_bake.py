@@ -161,6 +161,8 @@ def test_baked_playback_decodes_every_normal_folded_crests_included(scene, tmp_p
     assert err.max() < 1e-5 and np.all(got[folded, 2] < 0)
     assert np.abs(foam - live_foam).max() < 1e-6 and live_foam.max() > 0.5
 
+
+def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path)
