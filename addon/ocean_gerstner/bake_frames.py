@@ -118,38 +118,26 @@ def _evaluator(job):
     return fields
 
 
-def octahedral(normal):
-    """Unit normals (..., 3) as (..., 2) octahedral coordinates in [-1, 1]² (Meyer et al. 2010,
-    "On floating-point normal vectors"): n / (|x| + |y| + |z|), the upper hemisphere on the
-    diamond |u| + |v| <= 1 and the lower one folded onto the corners. Two channels keep a folded
-    crest's downward normal (z from x and y alone would lose its sign), and store in 233 kB per
-    256² half image what x, y, z store in 308 kB (z near 1 compresses badly)."""
+def normal_file(normal, foam=None):
+    """The "normal" file's (..., 3) pixels, so a frame is two files, not three: in R, G the unit
+    normals (..., 3) in octahedral coordinates (Meyer et al. 2010, "On floating-point normal
+    vectors"), n / (|x| + |y| + |z|), the upper hemisphere on the diamond |u| + |v| <= 1 and the
+    lower one folded onto the corners; in B the foam (0 without foam). Two channels keep a
+    folded crest's downward normal (z from x and y alone would lose its sign), and store in
+    233 kB per 256² half image what x, y, z store in 308 kB (z near 1 compresses badly)."""
     n = np.asarray(normal, dtype=np.float32)
-    uv = np.empty(n.shape[:-1] + (2,), dtype=np.float32)
-    _octahedral_into(n, uv)
-    return uv
-
-
-def _octahedral_into(n, uv):
-    """octahedral(n) written into uv[..., 0:2] (a frame's arrays, one pass each)."""
+    out = np.empty(n.shape[:-1] + (3,), dtype=np.float32)
     a = np.abs(n)
     s = np.add(a[..., 0], a[..., 1])
     s += a[..., 2]
-    np.divide(n[..., 0], s, out=uv[..., 0])
-    np.divide(n[..., 1], s, out=uv[..., 1])
+    np.divide(n[..., 0], s, out=out[..., 0])
+    np.divide(n[..., 1], s, out=out[..., 1])
     lower = np.flatnonzero(n[..., 2] < 0.0)  # folded crests only: few
     if lower.size:
-        flat = uv.reshape(-1, uv.shape[-1])
+        flat = out.reshape(-1, 3)
         u, v = flat[lower, 0], flat[lower, 1]
         flat[lower, 0] = (1.0 - np.abs(v)) * np.where(u >= 0.0, 1.0, -1.0)
         flat[lower, 1] = (1.0 - np.abs(u)) * np.where(v >= 0.0, 1.0, -1.0)
-
-
-def normal_file(normal, foam=None):
-    """The "normal" file's (..., 3) pixels: octahedral(normal) in R, G and the foam in B (0
-    without foam), so a frame is two files, not three (bench/results.md, bake section)."""
-    out = np.empty(normal.shape[:-1] + (3,), dtype=np.float32)
-    _octahedral_into(np.asarray(normal, dtype=np.float32), out)
     out[..., 2] = 0.0 if foam is None else foam
     return out
 

@@ -30,15 +30,11 @@ TYPES = {"half": np.float16, "float": np.float32}
 ZIP_LEVEL = 1
 
 
-def _set_zip_level(level):
+if OpenEXR is not None:
     try:
-        ctypes.CDLL(OpenEXR.__file__).exr_set_default_zip_compression_level(ctypes.c_int(level))
-    except (OSError, AttributeError):
-        return False
-    return True
-
-
-ZIP_LEVEL_SET = OpenEXR is not None and _set_zip_level(ZIP_LEVEL)
+        ctypes.CDLL(OpenEXR.__file__).exr_set_default_zip_compression_level(ctypes.c_int(ZIP_LEVEL))
+    except (OSError, AttributeError):  # not exported by this build
+        pass
 
 
 def available():

@@ -55,7 +55,7 @@ def _unit_from_octahedral(uv):
 
 
 def test_octahedral_normals_round_trip_over_the_whole_sphere():
-    """bake_frames.octahedral against the independent inverse above, for random unit vectors
+    """bake_frames.normal_file's R, G against the independent inverse above, for unit vectors
     of both hemispheres, the poles and the equator; the coordinates stay in [-1, 1]² and the
     upper hemisphere inside the diamond."""
     from ocean_gerstner import bake_frames
@@ -64,7 +64,7 @@ def test_octahedral_normals_round_trip_over_the_whole_sphere():
     n = rng.standard_normal((20000, 3))
     n = np.concatenate([n, [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, -1, 0], [0.6, 0.8, 0]]])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    uv = bake_frames.octahedral(n)
+    uv = bake_frames.normal_file(n)[:, :2]
     assert uv.shape == (len(n), 2) and np.abs(uv).max() <= 1.0
     up = n[:, 2] > 0
     assert np.all(np.abs(uv[up]).sum(axis=1) <= 1.0 + 1e-6)

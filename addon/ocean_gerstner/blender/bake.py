@@ -123,10 +123,11 @@ class Plan:
                 }
             ],
             "detail": None,
-            "channels": {f: CHANNELS[f] for f in self.fields if f in CHANNELS},
         }
         if self.model.textured:
             self.layout.update(cascade_bake.layout(self))
+        else:
+            self.layout["channels"] = {f: CHANNELS[f] for f in self.fields}
         # (field, cascade) of each file of a frame
         self.entries = [(field, c) for field, c, _ in frame_entries(self.layout)]
         self.loop_frames = _loop_frames(s, self.fps)

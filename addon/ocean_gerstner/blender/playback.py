@@ -26,7 +26,6 @@ from . import mesh as ocean_mesh
 from .nodes import NodeBuilder, inp, out
 
 MODIFIER = sequences.MODIFIER
-NORMAL_ATTR, FOAM_ATTR = ocean_mesh.NORMAL_ATTR, ocean_mesh.FOAM_ATTR
 
 
 def folder_of(obj):
@@ -162,7 +161,10 @@ def _node_group(obj, manifest, images):
     geometry = gin.outputs[0]
     x = -200
     normal, foam = _normal_and_foam(b, texture("normal", -300), -450, -300)
-    for name, value, kind in ((NORMAL_ATTR, normal, "FLOAT_VECTOR"), (FOAM_ATTR, foam, "FLOAT")):
+    for name, value, kind in (
+        (ocean_mesh.NORMAL_ATTR, normal, "FLOAT_VECTOR"),
+        (ocean_mesh.FOAM_ATTR, foam, "FLOAT"),
+    ):
         store = b.node("GeometryNodeStoreNamedAttribute", x, 0, domain="POINT", data_type=kind)
         inp(store, "Name").default_value = name
         b.link(geometry, inp(store, "Geometry"))
@@ -179,7 +181,7 @@ def _node_group(obj, manifest, images):
 
 def _normal_and_foam(b, color, x, y):
     """The unit normal and the foam of a "normal" file's pixel (`color`: u, v, foam), decoding
-    bake_frames.octahedral: n = (u, v, z) with z = 1 − |u| − |v|; where z < 0 (the folded
+    bake_frames.normal_file: n = (u, v, z) with z = 1 − |u| − |v|; where z < 0 (the folded
     corners) u and v move towards the axes by −z each; then normalised (which also lengthens the
     bilinear blends of neighbouring pixels)."""
     sep = b.node("ShaderNodeSeparateXYZ", x - 900, y)
