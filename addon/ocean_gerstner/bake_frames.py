@@ -142,19 +142,21 @@ def normal_file(normal, foam=None):
     return out
 
 
-def run(job, write, progress=None):
+def run(job, write, progress=None, overlap=True):
     """Evaluate and write every frame of `job`: write(path, values) per file, then
-    progress(done, total, frame). The next frame is evaluated (numpy, mostly outside Python's
-    GIL) on a second thread while this one's files are written."""
+    progress(done, total, frame). With `overlap` the next frame is evaluated (numpy, mostly
+    outside Python's GIL) on a second thread while this one's files are written; a worker
+    process, one of one per core, does one thing at a time."""
     fields = _evaluator(job)
     out = pathlib.Path(job.out)
     pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
+    submit = pool.submit if overlap else _done_now
     try:
-        pending = pool.submit(fields, job.times[0])
+        pending = submit(fields, job.times[0])
         for done, frame in enumerate(job.frames, 1):
             images = pending.result()
             if done < len(job.frames):
-                pending = pool.submit(fields, job.times[done])
+                pending = submit(fields, job.times[done])
             for field, cascade, values in images:
                 write(out / bake_files.field_file(field, frame, cascade), values)
             if progress is not None:
@@ -163,18 +165,28 @@ def run(job, write, progress=None):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+def _done_now(fn, *args):
+    """fn(*args) run here, as a completed future."""
+    future = concurrent.futures.Future()
+    future.set_result(fn(*args))
+    return future
+
+
 def main():
     """A bake worker (bake_pool.py): the pickled (Job, precision) on stdin; prints each frame
     written on stdout, and on failure the reason on stderr's last line (exit status 1). When the
     parent dies, the next print fails on the closed pipe and the worker stops."""
     from . import exr_writer
+    from .core import fft_ocean
 
     job, precision = pickle.load(sys.stdin.buffer)
+    fft_ocean.split_transforms(False)  # the other cores run this worker's siblings
     try:
         run(
             job,
             lambda path, values: exr_writer.write(path, values, precision),
             lambda done, total, frame: print(frame, flush=True),
+            overlap=False,
         )
     except (bake_files.BakeError, MemoryError) as exc:
         print(f"{type(exc).__name__}: {exc}", file=sys.stderr, flush=True)

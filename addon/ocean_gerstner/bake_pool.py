@@ -48,8 +48,13 @@ def default_jobs():
 # glibc's malloc returns a large block (a frame's FFT and EXR buffers, 0.5-3 MB) to the kernel
 # on free and maps it afresh, page fault by page fault, at the next frame; a worker's heap
 # keeping them cuts its CPU per frame by about a tenth (bench/results.md, bake section).
-# Other C libraries ignore the variables.
-_WORKER_ENV = {"MALLOC_MMAP_THRESHOLD_": str(64 << 20), "MALLOC_TRIM_THRESHOLD_": str(256 << 20)}
+# Other C libraries ignore the variables. One OpenBLAS thread: a worker has one core, and
+# OpenBLAS starts one thread per core when numpy is imported (0.1 CPU-s a worker).
+_WORKER_ENV = {
+    "MALLOC_MMAP_THRESHOLD_": str(64 << 20),
+    "MALLOC_TRIM_THRESHOLD_": str(256 << 20),
+    "OPENBLAS_NUM_THREADS": "1",
+}
 
 
 def _command():

@@ -2,11 +2,12 @@
 
 import hashlib
 import math
+import os
 
 import numpy as np
 import pytest
 
-from ocean_gerstner.core import FFTOcean, OceanParams, spectra
+from ocean_gerstner.core import FFTOcean, OceanParams, fft_ocean, spectra
 
 G = 9.80665  # standard gravity, m/s²
 
@@ -146,6 +147,23 @@ def test_deterministic_whatever_the_call_order():
         )
     other_seed = FFTOcean(OceanParams(resolution=64, seed=12)).evaluate(4.0)
     assert not np.array_equal(other_seed["displacement"], first["displacement"])
+
+
+def test_transforms_on_one_thread_give_the_same_fields():
+    # A bake worker turns the two-thread split off (fft_ocean.split_transforms): same bits.
+    p = OceanParams(resolution=256, seed=3, choppiness=1.2)
+    threaded = FFTOcean(p)
+    try:
+        fft_ocean.split_transforms(False)
+        serial = FFTOcean(p)
+    finally:
+        fft_ocean.split_transforms((os.cpu_count() or 1) > 1)  # the module's default
+    assert not serial._threaded
+    assert threaded._threaded == ((os.cpu_count() or 1) > 1)
+    for t in (0.0, 7.3):
+        want, got = threaded.evaluate(t), serial.evaluate(t)
+        for name in want:
+            np.testing.assert_array_equal(got[name], want[name])
 
 
 def test_resolution_changes_only_add_short_waves():

@@ -24,12 +24,26 @@ _SPECTRAL = ("h", "dx", "dy", "h_x", "h_y", "dx_x", "dy_y", "dx_y")
 # numpy's FFT releases the GIL: from this many grid cells on, the complex transforms are split
 # over two threads (below it, thread hand-off costs more than it saves; measured in bench/).
 _THREADED_CELLS = 128 * 128
+_split = (os.cpu_count() or 1) > 1
 _pool = None
 _pool_lock = threading.Lock()
 # numpy 1.x irfft pads its input to a full complex row (an N×N complex copy per field), so there
 # one complex ifft2 per PAIR of real fields is cheaper; numpy 2's pocketfft does not pad.
 _PACK_PAIRS = np.lib.NumpyVersion(np.__version__) < "2.0.0"
 _BLOCK_BYTES = 64 * 2**10  # write_fields' transform blocks: below glibc's mmap threshold
+
+
+def split_transforms(enabled):
+    """Whether evaluators built from now on split their transforms over two threads. A process
+    that shares the cores with siblings doing the same work (a bake worker) turns it off: its
+    second thread would only wait for a core a sibling holds (bench/results.md, bake section)."""
+    global _split
+    _split = bool(enabled)
+
+
+def threaded(cells):
+    """Whether transforms over `cells` grid cells are split over two threads."""
+    return _split and cells >= _THREADED_CELLS
 
 
 def _executor():
@@ -126,7 +140,7 @@ class FFTOcean:
         self._omega_index_t = np.ascontiguousarray(index.reshape(self._omega.shape).T)
         self._multiplier_stacks = {}  # names or pairs -> their multiplier stack, on first use
         self._pair_work = {}  # pair -> write_fields' kept (N, N) buffer
-        self._threaded = n * n >= _THREADED_CELLS and (os.cpu_count() or 1) > 1
+        self._threaded = threaded(n * n)
 
     @property
     def modes(self):

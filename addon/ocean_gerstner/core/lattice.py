@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from . import blas, checks, matrix_sum, phase
-from .fft_ocean import _THREADED_CELLS, _executor, unit_vectors
+from .fft_ocean import _executor, threaded, unit_vectors
 
 FIELDS = ("displacement", "normal", "jacobian")
 MAX_LATTICE = 4096  # points per axis
@@ -160,9 +160,7 @@ class GridEvaluator:
         else:
             self._build_tables(ocean, grid, chop)
         # Matrix sums stay on one thread: a split assembly measured no faster.
-        self._threaded = (
-            px * py >= _THREADED_CELLS and len(self._pairs) > 1 and self.method == "fft"
-        )
+        self._threaded = threaded(px * py) and len(self._pairs) > 1 and self.method == "fft"
         axes = grid.axes or tuple(
             o + s * np.arange(c)
             for o, s, c in zip(grid.origin, grid.spacing, grid.shape, strict=True)
@@ -576,7 +574,7 @@ def transform_costs(lattice, shape, modes_shape, names):
     px, py = lattice
     points = px * py * len(names)
     pairs = (len(names) + 1) // 2
-    threads = 2 if px * py >= _THREADED_CELLS and pairs > 1 else 1  # as GridEvaluator splits
+    threads = 2 if threaded(px * py) and pairs > 1 else 1  # as GridEvaluator splits
     fft = FFT_SECONDS * pairs * (py * fft_units(px) + px * fft_units(py))
     costs = {"fft": (fft + PASS_SECONDS["fft"] * points) / threads}
     if shape[0] >= px and shape[1] >= py:
