@@ -202,8 +202,8 @@ def poses(obj, scene, frames):
     fps = animation.fps(scene)
     track = animation.Track(obj)
     hull = hull_of(s)
-    tau, samples = response(s.response_time, fps)
-    cache = _plane_cache(obj, world, track, fps) if tau > 0 else None
+    tau, step = response(s.response_time, fps)
+    cache = _plane_cache(obj, world, track, fps, step) if tau > 0 else None
     out = []
     for frame in frames:
         pose = buoyancy.float_pose(
@@ -214,8 +214,7 @@ def poses(obj, scene, frames):
             heading=lambda t: float(track.values(t * fps)[1][2]),
             lock_heading=s.lock_heading,
             response_time=tau,
-            response_samples=samples,
-            time_step=None if cache is None else 0.5 / fps,
+            time_step=step,
             plane_cache=cache,
         )
         own_location, own_euler = track.values(frame)
@@ -227,23 +226,23 @@ def poses(obj, scene, frames):
 
 
 def response(response_time, fps):
-    """(response time, samples) of the convolution: its cells (8τ/S wide) made a whole number
-    of frames, about RESPONSE_SAMPLES of them, so that each frame's past planes fall on half
-    frames that later frames share (τ moves by at most half a cell: imperceptible)."""
+    """(response time τ, lattice step in seconds or None) of the convolution: its planes fitted
+    every whole number of frames, about RESPONSE_SAMPLES of them over its window, so that
+    consecutive frames share all but the newest (core.buoyancy.float_pose)."""
     if response_time == 0:
-        return 0.0, RESPONSE_SAMPLES
+        return 0.0, None
     span = buoyancy.RESPONSE_WINDOW * response_time * fps  # frames the convolution covers
-    cell = max(1, round(span / RESPONSE_SAMPLES))
-    samples = min(256, max(2, round(span / cell)))
-    return samples * cell / (buoyancy.RESPONSE_WINDOW * fps), samples
+    return float(response_time), max(1, round(span / RESPONSE_SAMPLES)) / fps
 
 
-def _plane_cache(obj, world, track, fps):
-    """The past planes of `obj`, kept while its sea, path and footprint stay the same."""
+def _plane_cache(obj, world, track, fps, step):
+    """The planes of `obj` at the lattice times n·step, kept while its sea, path, footprint
+    and step stay the same."""
     s = obj.ocean_float
     depends = (
         world,  # a new one for a new surface, transform or clock; held, so never reused
         fps,
+        step,
         track.signature(),
         (tuple(s.hull_size), tuple(s.hull_centre)),
     )

@@ -22,6 +22,13 @@ The optional response is a critically damped second-order low-pass of the plane,
 waves), evaluated as a convolution over the window s ∈ [0, 8τ] behind t, sampled at cell midpoints
 with each cell's exact weight ∫h (normalised to 1, so a still plane stays still). It is still a
 function of t alone; with 24 samples it errs by < 1 % of the wave amplitude at any ωτ.
+
+An animation plays frames one after another, and each frame's midpoints are new times. With a
+`time_step` Δ the planes are fitted instead at the fixed times n·Δ and the plane between two of
+them taken as linear (the product trapezoid rule: each node weighs ∫h against its hat function,
+by Gauss–Legendre on every piece). Consecutive frames then share all their nodes but the newest:
+playback fits one plane per Δ, not per frame. The linear plane filters a wave by
+sinc²(ωΔ/2) ≈ 1 − (ωΔ)²/12: 0.9 % at ω = 4 rad/s for Δ = 1/12 s (two frames at 24 fps).
 """
 
 import dataclasses
@@ -129,6 +136,28 @@ class Pose:
         return float(self.euler[0])
 
 
+_GAUSS = np.polynomial.legendre.leggauss(5)  # per lattice piece: h × hat exact to ~1e-9
+
+
+def lattice_weights(t, response_time, step):
+    """(nodes (K,) int, weights (K,)): the response convolution at time t with the plane taken
+    linear between the lattice times n·step, Σ w_n·plane(n·step); weights sum to 1."""
+    low, high = t - RESPONSE_WINDOW * response_time, t
+    first, last = math.floor(low / step), math.ceil(high / step)
+    nodes = np.arange(first, last + 1)
+    edges = np.clip(nodes * step, low, high)  # piece i lies between nodes i and i + 1
+    a, b = edges[:-1, None], edges[1:, None]
+    x, w = _GAUSS
+    u = 0.5 * (a + b) + 0.5 * (b - a) * x  # plane times inside each piece
+    lag = (t - u) / response_time
+    mass = 0.5 * (b - a) * w * lag * np.exp(-lag)  # ∫h over each Gauss point's share
+    right = u / step - nodes[:-1, None]  # the right node's hat: 0 at the left node, 1 at it
+    weights = np.zeros(len(nodes))
+    weights[:-1] += (mass * (1.0 - right)).sum(axis=1)
+    weights[1:] += (mass * right).sum(axis=1)
+    return nodes, weights / weights.sum()
+
+
 @functools.lru_cache(maxsize=16)  # the same for every frame of an object (read-only arrays)
 def response_weights(response_time, samples):
     """(lags (S,), weights (S,)) of the response convolution: the plane at time t is
@@ -168,11 +197,11 @@ def float_pose(
     object, pass `position` and `heading` as functions of time (its animation): the past planes
     are then fitted where and as the object was.
 
-    `time_step` (s) moves each past time to its nearest multiple n·time_step; `plane_cache` (a
-    dict the caller keeps for one object, path, hull and sea, emptied when any changes) then
-    memoises the plane fitted at n·time_step by n. Frames of an animation share their past
-    planes that way (a response of cells whole frames wide, time_step half a frame: playback
-    fits one new plane per frame), and a plane is still a function of n alone.
+    `time_step` (s), with a response: the planes are fitted at the times n·time_step and the
+    convolution runs over them as the module says (`response_samples` then unused);
+    `plane_cache` (a dict the caller keeps for one object, path, hull and sea, emptied when any
+    changes) memoises the plane at n·time_step by n. Frames of an animation share their planes
+    that way (playback fits one per time_step), and a plane is still a function of n alone.
 
     The heights come from the sea without its waves shorter than hull.length / CUT_PER_LENGTH
     (the module says why)."""
@@ -183,15 +212,15 @@ def float_pose(
     tau = _check_number("response_time", response_time, 0.0, MAX_RESPONSE_TIME, unit="s")
     if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):
         raise ValueError(f"response_samples = {response_samples!r} must be an integer in [2, 256]")
-    lags, weights = response_weights(tau, response_samples)
     if time_step is not None:
         time_step = _check_number("time_step", time_step, 0.0, MAX_RESPONSE_TIME, True, "s")
-    whens = t - lags
-    if time_step is None:
+    if time_step is None or tau == 0.0:
+        lags, weights = response_weights(tau, response_samples)
+        whens = t - lags
         keys = whens.tolist()
-    else:  # (rint rounds half to even, as round does)
-        keys = np.rint(whens / time_step).astype(np.int64).tolist()
-        whens = np.array(keys) * time_step
+    else:
+        nodes, weights = lattice_weights(t, tau, time_step)
+        keys, whens = nodes.tolist(), nodes * time_step
     planes = []
     for key, when in zip(keys, whens.tolist(), strict=True):
         plane = None if plane_cache is None else plane_cache.get(key)
