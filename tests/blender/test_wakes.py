@@ -118,13 +118,13 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     ocean, boat = _scene_with_boat(scene)
     boat.ocean_float.wake_history = 3.0
     counted = []
-    evaluate = wake.KelvinWake.evaluate
+    evaluate_grid = wake.KelvinWake.evaluate_grid
 
-    def counting(self, points_xy, t, fields=wake.FIELDS):
-        counted.append((len(points_xy), self.visible_bounds(t)))
-        return evaluate(self, points_xy, t, fields)
+    def counting(self, xs, ys, t, fields=wake.GRID_FIELDS):  # the mesh is a grid: its axes
+        counted.append((len(xs) * len(ys), self.visible_bounds(t)))
+        return evaluate_grid(self, xs, ys, t, fields)
 
-    monkeypatch.setattr(wake.KelvinWake, "evaluate", counting)
+    monkeypatch.setattr(wake.KelvinWake, "evaluate_grid", counting)
     scene.frame_set(12)
     ((count, box),) = counted
     rest = _rest(ocean)

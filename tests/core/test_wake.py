@@ -428,3 +428,28 @@ def test_turns_speed_changes_and_start_ups_sum_the_emissions():
     _assert_exact(w, 9.0, 6)  # under way for less than its history
     _assert_exact(w, 39.5, 7)  # the path's end fades it out
     assert w.steady(25.0) is not None
+
+
+@pytest.mark.parametrize("steady", [True, False])
+def test_a_grid_of_points_gets_the_same_wake_through_its_axes(steady):
+    # evaluate_grid turns the grid's axes into the boat frame (steady) or sums at its points:
+    # the same fields as evaluate at those points, as float32 planes.
+    if steady:
+        w, t = _straight(U, 35.0, RADIUS, 10.0)
+    else:
+        times = np.arange(0.0, 40.0, 1 / 24)
+        turn = 40.0 * np.stack([np.cos(times / 8.0), np.sin(times / 8.0)], axis=1)
+        w, t = wake.KelvinWake(times, turn, radius=1.3, history=10.0), 30.0
+    assert (w.steady(t) is not None) == steady
+    x0, y0, x1, y1 = w.visible_bounds(t)
+    xs, ys = np.linspace(x0, x1, 61), np.linspace(y0, y1, 47)
+    grid = w.evaluate_grid(xs, ys, t)
+    points = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    want = w.evaluate(points, t, wake.GRID_FIELDS)
+    for name, planes in grid.items():
+        assert planes.dtype == np.float32
+        value = want[name].T.reshape(planes.shape)
+        peak = np.abs(value).max()
+        assert peak > 0
+        # float32 boat-frame coordinates: ~1e-4 of a table node, far under its own bound
+        np.testing.assert_allclose(planes, value, rtol=0, atol=1e-5 * peak)

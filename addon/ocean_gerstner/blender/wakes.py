@@ -183,27 +183,36 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             if i1 <= i0 or j1 <= j0:
                 continue
             inside = slice(i0, i1), slice(j0, j1)
-        block = rest_v[inside]
-        xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
-        shift, grad = f["displacement"], f["gradient"]
-        if not plain:
-            shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
-        pos_v[inside] += shift.astype(np.float32, copy=False).reshape(*shape, 3)
+        if axes is not None and plain:  # a world grid: the wake turns its axes, not its points
+            f = built.evaluate_grid(axes[0][inside[0]] + b[0], axes[1][inside[1]] + b[1], t, fields)
+            shift, grad = f["displacement"], f["gradient"]  # float32 planes (c, rows, columns)
+        else:
+            block = rest_v[inside]
+            xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]
+            f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
+            shift, grad = f["displacement"], f["gradient"]
+            if not plain:
+                shift, grad = _times(lin_inv, shift), _times(a.T, grad) / lin[2, 2]
+            shift, grad = (v.T.astype(np.float32).reshape(-1, *shape) for v in (shift, grad))
+            if "foam" in f:
+                f["foam"] = f["foam"].reshape(shape)
+        pv, nv = pos_v[inside], normals_v[inside]  # views of a grid's block, else copies
+        for c in range(3):
+            pv[..., c] += shift[c]
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written.
-        slope = grad.astype(np.float32, copy=False).reshape(*shape, 2)
-        nv = normals_v[inside]
-        nv[..., :2] -= nv[..., 2:] * slope
+        nz = nv[..., 2]
+        nv[..., 0] -= nz * grad[0]
+        nv[..., 1] -= nz * grad[1]
         nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
-        if axes is None:  # a gathered copy (the grid's block is a view, already written)
-            normals_v[inside] = nv
+        if axes is None:  # gathered copies (the grid's block is a view, already written)
+            pos_v[inside], normals_v[inside] = pv, nv
         if "foam" in f:
             if foam_out is None:
                 foam_out = foam.copy()
             foam_v = foam_out if axes is None else foam_out.reshape(n, n)
-            foam_v[inside] = np.maximum(foam_v[inside], f["foam"].reshape(shape))
+            foam_v[inside] = np.maximum(foam_v[inside], f["foam"])
     return foam if foam_out is None else foam_out
 
 

@@ -83,8 +83,21 @@ class BoatFrameTable:
 
     def __call__(self, local):
         """(R, M) float32 fields at boat-frame points `local` (M, 2)."""
-        u = np.clip((local[:, 0] - self.x_lo) / self.h, 0, self.nx - 1)
-        v = np.minimum(np.abs(local[:, 1]) / self.h, self.ny - 1)
+        return self._gather(local[:, 0], local[:, 1])
+
+    def on_grid(self, along, across):
+        """(R, nx, ny) float32 fields at the boat-frame points x' = along[0][i] + along[1][j],
+        y' = across[0][i] + across[1][j]: a world grid's axes turned into the boat frame (the
+        turn is affine, so two axes give every point; float32, ~1e-4 of a node spacing)."""
+        x, y = (
+            np.add.outer(*(np.asarray(a, np.float32) for a in pair)) for pair in (along, across)
+        )
+        return self._gather(x.ravel(), y.ravel()).reshape(self.rows, *x.shape)
+
+    def _gather(self, x, y):
+        """(R, M) float32 fields at boat-frame x', y' (M,), bilinear between nodes."""
+        u = np.clip((x - self.x_lo) / self.h, 0, self.nx - 1)  # in x's precision (weak floats)
+        v = np.minimum(np.abs(y) / self.h, self.ny - 1)
         i = np.minimum(np.floor(u), self.nx - 2)
         j = np.minimum(np.floor(v), self.ny - 2)
         fx, fy = (u - i).astype(np.float32), (v - j).astype(np.float32)
@@ -95,7 +108,7 @@ class BoatFrameTable:
         # einsum, not matmul (no BLAS threads woken for a small product), in the table's
         # float32: mixed with float64 weights it runs ~4× slower.
         out = np.einsum("kc,kcr->rk", weights, values)
-        sign = np.where(local[:, 1] < 0, np.float32(-1), np.float32(1))
+        sign = np.where(y < 0, np.float32(-1), np.float32(1))
         for row in ODD_ROWS:
             if row < self.rows:
                 out[row] *= sign
