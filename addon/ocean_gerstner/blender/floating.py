@@ -29,7 +29,7 @@ from . import animation, surface
 from .oceans import is_ocean
 from .panels import PropertiesPanel, SidebarPanel
 
-RESPONSE_SAMPLES = 24  # past planes of the response convolution (core: < 1 % error)
+RESPONSE_SAMPLES = 24  # lattice planes over the response's window (Δ = 8τ/24, whole frames)
 _PLANE_CACHE_SIZE = 4096  # past planes kept per floating object (3 floats each)
 _plane_caches = {}  # object session_uid -> (what its planes depend on, {time index: plane})
 NO_OCEAN = "its ocean was deleted or is not set: not floating (pick an ocean)"
