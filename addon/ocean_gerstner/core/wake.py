@@ -217,6 +217,7 @@ class KelvinWake:
         self._table_spacing = wake_steady.shortest_wave(b) / wake_steady.NODES_PER_WAVE
         self._tables = OrderedDict()
         self._emitted = (None, None)  # (t, its emissions)
+        self._steadied = (None, None)  # (t, its steady())
 
     def _emissions(self, t):
         """Ages with a source on the path at t − age: their indices into `ages`, time weights
@@ -262,15 +263,16 @@ class KelvinWake:
         for slopes, FLOOR_FOAM for foam; vectors by their magnitude): the box of its table's
         nodes at or over a floor, turned with the source's heading, within `bounds`. Builds
         the steady table on first use."""
+        t = checks.time(t)
         box = self.bounds(t)
-        live, weights, pos, _ = self._emissions(checks.time(t))
-        steady = None if box is None else self._steady(live, weights, pos)
+        steady = None if box is None else self._steady_at(t)
         if steady is None:
             return box
         speed, (ex, ey) = steady
         support = self._table(speed)[1]
         if support is None:
             return None
+        pos = self._emissions(t)[2]
         x_lo, x_hi, y_max = support
         along = np.array([x_lo, x_hi, x_lo, x_hi])
         across = np.array([-y_max, -y_max, y_max, y_max])
@@ -287,7 +289,14 @@ class KelvinWake:
         straight track at one speed within the tolerance, none faded by the path's ends, and
         its table within wake_steady.MAX_NODES: its wake is then gathered from the boat-frame
         table), else None."""
-        return self._steady(*self._emissions(checks.time(t))[:3])
+        return self._steady_at(checks.time(t))
+
+    def _steady_at(self, t):
+        """`_steady` of the emissions at t, kept for the last t asked (a frame asks
+        `visible_bounds`, then evaluates)."""
+        if self._steadied[0] != t:
+            self._steadied = t, self._steady(*self._emissions(t)[:3])
+        return self._steadied[1]
 
     def _steady(self, live, weights, pos):
         if len(live) != len(self.ages) or not np.array_equal(weights, self._weights):
@@ -325,7 +334,7 @@ class KelvinWake:
         rows = 2 * (len(packed) // 2) - 1
         waves = slopes or "displacement" in fields
         foam = "foam" in fields and self.foam_decay > 0
-        steady = None if exact or not (waves or foam) else self._steady(live, weights, pos)
+        steady = None if exact or not (waves or foam) else self._steady_at(t)
         if steady is not None:
             table = self._from_table(pts, pos[0], *steady)  # the foam's sum is its last row
             acc, foam_sum = table[:rows], table[-1]
@@ -358,14 +367,14 @@ class KelvinWake:
         t = checks.time(t)
         xs, ys = (np.asarray(a, dtype=np.float64).ravel() for a in (xs, ys))
         shape = (len(xs), len(ys))
-        live, weights, pos, _ = self._emissions(t)
-        steady = self._steady(live, weights, pos) if live.size else None
+        steady = self._steady_at(t)
         if steady is None:
             pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
             f = self.evaluate(pts, t, fields)
             return {k: v.T.reshape(v.shape[1:] + shape).astype(np.float32) for k, v in f.items()}
         speed, (ex, ey) = steady
-        ax, ay = xs - pos[0, 0], ys - pos[0, 1]
+        source = self._emissions(t)[2][0]
+        ax, ay = xs - source[0], ys - source[1]
         acc = self._table(speed)[0].on_grid((ax * ex, ay * ey), (-ax * ey, ay * ex))
         ex, ey = np.float32(ex), np.float32(ey)
         out = {}
