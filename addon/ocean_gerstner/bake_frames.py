@@ -1,6 +1,6 @@
 """A bake's frames, evaluated and written without bpy: blender/bake.py describes the work as a
 `Job` (plain data and core classes, picklable), then runs it in its own process or splits it
-over worker processes (bake_pool.py), each of which runs `main()`.
+over worker processes (bake_pool.py), each of which runs `work()`.
 
 What a frame holds, per file `bake_files.field_file(field, frame, cascade)`, images indexed
 [x, y]:
@@ -173,13 +173,18 @@ def _done_now(fn, *args):
 
 
 def main():
-    """A bake worker (bake_pool.py): the pickled (Job, precision) on stdin; prints each frame
-    written on stdout, and on failure the reason on stderr's last line (exit status 1). When the
-    parent dies, the next print fails on the closed pipe and the worker stops."""
+    """A spawned bake worker (bake_pool.py): the pickled (Job, precision) on stdin, then work()."""
+    job, precision = pickle.load(sys.stdin.buffer)
+    sys.exit(work(job, precision))
+
+
+def work(job, precision):
+    """A bake worker's frames: prints each frame written on stdout, and on failure the reason on
+    stderr's last line; returns the exit status (1 on failure). When the parent dies, the next
+    print fails on the closed pipe and the worker stops."""
     from . import exr_writer
     from .core import fft_ocean
 
-    job, precision = pickle.load(sys.stdin.buffer)
     fft_ocean.split_transforms(False)  # the other cores run this worker's siblings
     try:
         run(
@@ -190,4 +195,5 @@ def main():
         )
     except (bake_files.BakeError, MemoryError) as exc:
         print(f"{type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
-        sys.exit(1)
+        return 1
+    return 0

@@ -1,22 +1,30 @@
 """A bake's frames over worker processes, one per core: plain Pythons (this interpreter,
 `sys.executable`, which inside Blender is its bundled Python) that import this package but not
-bpy, so each starts in a fraction of a second and none waits for another's GIL.
+bpy, so each starts in a fraction of a second and none waits for another's GIL. Where the caller
+allows it (Linux, Blender without its UI: blender/bake.py), workers are forked from this process
+instead: they start with its imports (no 0.2-0.3 s of start-up each), touch none of Blender's
+state and leave by os._exit, so nothing of the copied Blender runs in them.
 
 A worker imports this package under the name it has here (e.g. `bl_ext.user_default.
 ocean_gerstner` for an installed extension) and with this process's `sys.path` (where the
 extension's wheels are), so the pickled job's classes resolve to the same modules.
 """
 
+import ctypes
+import gc
 import json
 import os
 import pathlib
 import pickle
 import queue
+import signal
 import subprocess
 import sys
 import tempfile
 import threading
+import traceback
 
+from . import bake_frames
 from .bake_files import BakeError
 
 _PACKAGE = __name__.rpartition(".")[0]
@@ -62,27 +70,19 @@ def _command():
     return [sys.executable, "-c", _BOOT, _PACKAGE, folder, json.dumps(sys.path)]
 
 
-def run(job, precision, jobs, progress=None):
-    """Write `job`'s frames with `jobs` workers; progress(done, total, frame) is called here
-    (Blender's UI may be touched from it) as each worker reports a frame. BakeError with the
-    worker's reason when one fails; the others are stopped, and what they completed stays."""
+def run(job, precision, jobs, progress=None, fork=False):
+    """Write `job`'s frames with `jobs` workers (forked from this process with `fork`, else
+    spawned); progress(done, total, frame) is called here (Blender's UI may be touched from it)
+    as each worker reports a frame. BakeError with the worker's reason when one fails; the
+    others are stopped, and what they completed stays."""
     workers = []
     reports = queue.Queue()  # (worker index, frame) or (worker index, None) at its end
     try:
         for i, part in enumerate(job.split(jobs)):
             errors = tempfile.TemporaryFile()  # a file, not a pipe: a chatty worker never blocks
-            proc = subprocess.Popen(
-                _command(),
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=errors,
-                env={**os.environ, **_WORKER_ENV},
-            )
-            proc.errors = errors
+            proc = _Forked(part, precision, errors) if fork else _spawn(part, precision, errors)
             workers.append(proc)
             threading.Thread(target=_relay, args=(i, proc.stdout, reports), daemon=True).start()
-            proc.stdin.write(pickle.dumps((part, precision)))
-            proc.stdin.close()
         done, running = 0, len(workers)
         while running:
             i, frame = reports.get()
@@ -100,6 +100,77 @@ def run(job, precision, jobs, progress=None):
                 proc.kill()
             proc.wait()
             proc.errors.close()
+
+
+def _spawn(part, precision, errors):
+    proc = subprocess.Popen(
+        _command(),
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=errors,
+        env={**os.environ, **_WORKER_ENV},
+    )
+    proc.errors = errors
+    proc.stdin.write(pickle.dumps((part, precision)))
+    proc.stdin.close()
+    return proc
+
+
+class _Forked:
+    """A worker forked from this process, with what run() uses of a spawned one's Popen."""
+
+    def __init__(self, part, precision, errors):
+        read, write = os.pipe()
+        for stream in (sys.stdout, sys.stderr):  # nothing buffered here is written twice
+            stream.flush()
+        self.pid = os.fork()
+        if self.pid == 0:
+            status = 1
+            try:
+                os.close(read)
+                # this process's streams may be anyone's (pytest's capture, Blender's console)
+                sys.stdout = os.fdopen(write, "w")
+                sys.stderr = os.fdopen(os.dup(errors.fileno()), "w")
+                _become_worker()
+                status = bake_frames.work(part, precision)
+            except BaseException:  # anything: the copy of this process must not go on
+                traceback.print_exc()
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(status)
+        os.close(write)
+        self.stdout = os.fdopen(read, "rb")
+        self.errors = errors
+        self.returncode = None
+
+    def poll(self):
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self):
+        if self.returncode is None:
+            self.returncode = os.waitstatus_to_exitcode(os.waitpid(self.pid, 0)[1])
+        return self.returncode
+
+    def kill(self):
+        os.kill(self.pid, signal.SIGKILL)
+
+
+def _become_worker():
+    """In a forked worker, what a spawned one gets from its start: it dies with its parent, and
+    its heap keeps large blocks as _WORKER_ENV's malloc settings do (those are read only at a
+    process's start; glibc's mallopt sets them after). The parent's objects, Blender's among
+    them, are moved out of the garbage collector's reach: none is freed in the copy."""
+    gc.freeze()
+    libc = ctypes.CDLL(None)
+    libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if hasattr(libc, "mallopt"):  # glibc's; another C library keeps its own ways
+        libc.mallopt(-3, int(_WORKER_ENV["MALLOC_MMAP_THRESHOLD_"]))  # M_MMAP_THRESHOLD
+        libc.mallopt(-1, int(_WORKER_ENV["MALLOC_TRIM_THRESHOLD_"]))  # M_TRIM_THRESHOLD
 
 
 def _relay(i, stream, reports):

@@ -1,6 +1,7 @@
 """Baking to OpenEXR: the files hold the core's fields, 1 and 4 chunks give the same bytes,
 re-runs resume, a killed bake leaves no half-written frame, bad input changes nothing."""
 
+import atexit
 import errno
 import json
 import signal
@@ -177,9 +178,10 @@ def test_half_float_is_default_and_within_half_precision(scene, tmp_path):
     assert json.loads((tmp_path / "h" / "bake.json").read_text())["precision"] == "half"
 
 
-def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
-    """In this process (4 chunks one after another; 3 worker processes), the CLI's --jobs 4
-    (four worker processes) and its default --jobs (12 frames: in its own process)."""
+def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path, monkeypatch):
+    """In this process (4 chunks one after another; 3 worker processes forked from it, 2
+    spawned), the CLI's --jobs 4 (four worker processes) and its default --jobs (12 frames: in
+    its own process)."""
     from ocean_gerstner.blender import bake
 
     path, obj, scene = _ocean_blend(tmp_path, foam_decay_time=1.0)
@@ -187,7 +189,11 @@ def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
     bake.bake(obj, scene, folder=str(one))
     for i in range(4, 0, -1):  # any order
         bake.bake(obj, scene, folder=str(four), chunk=(i, 4))
+    assert bake._fork_workers() == (sys.platform == "linux")  # bpy runs without a UI here
     bake.bake(obj, scene, folder=str(three), jobs=3)
+    spawned = tmp_path / "spawned"  # as from Blender's UI, or on macOS and Windows
+    monkeypatch.setattr(bake, "_fork_workers", lambda: False)
+    bake.bake(obj, scene, folder=str(spawned), jobs=2)
     proc = run_python(
         ["-m", "ocean_gerstner", "bake", "--blend", str(path), "--jobs", "4"], timeout=120
     )
@@ -204,12 +210,12 @@ def test_one_or_four_chunks_give_identical_bytes(scene, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     names = _exrs(one)
-    folders = (one, four, three, jobs, default)
+    folders = (one, four, three, spawned, jobs, default)
     assert len(names) == 24 and all(_exrs(d) == names for d in folders)
     same = all(len({(d / n).read_bytes() for d in folders}) == 1 for n in names)
     print(
-        f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 3 and 4 worker processes and "
-        f"the default --jobs: {same}"
+        f"{len(names)} files byte-identical in 1 chunk, 4 chunks, 3 forked and 2 spawned worker "
+        f"processes, 4 workers of the CLI and the default --jobs: {same}"
     )
     assert same
 
@@ -301,11 +307,15 @@ def test_bad_input_is_refused_and_leaves_nothing(scene, tmp_path, monkeypatch):
         assert [p.name for p in folder.iterdir()] == ["bake.json"], writer
 
 
-def test_a_failing_worker_is_named_and_leaves_whole_files(scene, tmp_path):
+@pytest.mark.parametrize("fork", [True, False], ids=["forked", "spawned"])
+def test_a_failing_worker_is_named_and_leaves_whole_files(scene, tmp_path, monkeypatch, fork):
     """A worker process that cannot write a file (a folder in its way): the bake fails naming
     that file, every EXR left is whole, and a re-run once the way is clear completes it."""
     from ocean_gerstner.blender import bake, exr_layout
 
+    if fork and sys.platform != "linux":
+        pytest.skip("workers are forked on Linux only (bake._fork_workers)")
+    monkeypatch.setattr(bake, "_fork_workers", lambda: fork)
     path, obj, scene = _ocean_blend(tmp_path)
     folder = tmp_path / "b"
     folder.mkdir()
@@ -320,6 +330,37 @@ def test_a_failing_worker_is_named_and_leaves_whole_files(scene, tmp_path):
     print(f"{len(exrs)} whole files kept after the failure; the re-run wrote frames {done}")
     assert 7 in done and len(_exrs(folder)) == 24
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="workers are forked on Linux only")
+def test_a_forked_worker_that_breaks_ends_the_bake_and_leaves_this_process_working(
+    scene, tmp_path, monkeypatch
+):
+    """A forked worker is a copy of this process: an unexpected error in it (here its frame
+    evaluator raising) ends the bake with the worker's reason, the copy leaves without running
+    anything of this one (its atexit handlers, Blender's among them), and this process bakes
+    on afterwards."""
+    from ocean_gerstner import bake_frames
+    from ocean_gerstner.blender import bake
+
+    path, obj, scene = _ocean_blend(tmp_path)
+
+    def broken(job):
+        raise RuntimeError("evaluator broke")
+
+    marker = tmp_path / "atexit ran"
+    atexit.register(marker.write_text, "")  # this process's: a copy that exits normally runs it
+    try:
+        with monkeypatch.context() as patch:
+            patch.setattr(bake_frames, "_evaluator", broken)
+            with pytest.raises(bake.BakeError, match="a bake worker failed: RuntimeError: eval"):
+                bake.bake(obj, scene, folder=str(tmp_path / "broken"), jobs=2)
+    finally:
+        atexit.unregister(marker.write_text)
+    assert not marker.exists()
+    done = []
+    bake.bake(obj, scene, folder=str(tmp_path / "ok"), jobs=2, progress=lambda *a: done.append(a))
+    assert len(done) == 12 and len(_exrs(tmp_path / "ok")) == 24
 
 
 def test_both_writers_give_blender_the_same_pixels(scene, tmp_path, monkeypatch):
@@ -420,7 +461,7 @@ def test_workers_together_stay_within_one_engines_memory_budget(scene, tmp_path,
     one = fft_ocean.estimate_memory(max(plan.detail.params.resolution, 128))
     assert bake._worker_bytes(plan) == one
     used = []
-    monkeypatch.setattr(bake_pool, "run", lambda job, p, jobs, progress: used.append(jobs))
+    monkeypatch.setattr(bake_pool, "run", lambda job, p, jobs, progress, fork: used.append(jobs))
     for budget, want in ((int(2.5 * one), [2]), (int(1.5 * one), [])):  # [] = in this process
         monkeypatch.setattr(fft_ocean, "DEFAULT_MEMORY_BUDGET", budget)
         used.clear()

@@ -27,6 +27,7 @@ import json
 import math
 import os
 import pathlib
+import sys
 
 import bpy
 import numpy as np
@@ -338,6 +339,14 @@ def prepare(obj, scene, frames=None, folder=None, precision="half", overwrite=Fa
     return plan, out, manifest
 
 
+def _fork_workers():
+    """Whether bake workers are forked from this process (bake_pool.py): on Linux, in Blender
+    without its UI (`blender -b`, the CLI, a farm node). A window's GPU contexts and
+    window-system threads are not copied into workers, and elsewhere fork is unsafe (macOS) or
+    missing (Windows)."""
+    return sys.platform == "linux" and bpy.app.background
+
+
 def bake(
     obj,
     scene,
@@ -370,7 +379,7 @@ def bake(
         finally:
             writer.close()
     elif jobs > 1:
-        bake_pool.run(job, precision, jobs, progress)
+        bake_pool.run(job, precision, jobs, progress, fork=_fork_workers())
     else:
         bake_frames.run(
             job, lambda path, values: exr_writer.write(path, values, precision), progress
