@@ -7,9 +7,10 @@ frame count and bytes per frame on disk. Both seas run at t = frame / 24 s (the 
 `time` keyframed linearly; Blender's bake reads it per frame from the F-curve). Blender's bake
 runs as a job thread: it is timed from the operator call until its last file exists and has
 stopped growing. Ours: `bake.bake()` from this process (by default over one worker process
-per core, their CPU time included; in this process alone; with Blender's own EXR writer, as
-without the OpenEXR package), and the CLI with its default `--jobs` (start-up and .blend
-loading included). CPU time over wall time shows
+per core, their CPU time included: forked from this process, as on Linux without Blender's UI,
+and spawned, as from Blender's UI or on macOS and Windows; in this process alone; with
+Blender's own EXR writer, as without the OpenEXR package), and the CLI with its default
+`--jobs` (start-up and .blend loading included). CPU time over wall time shows
 how many cores each side kept busy. Then playback: `frame_set` of the baked ocean in a fresh
 bpy process that never imports the add-on (Geometry Nodes reading the sequences) against the
 live add-on's in this one.
@@ -147,21 +148,26 @@ def _our_scene(tmp):
     return blend, bpy.context.view_layer.objects.active, bpy.context.scene
 
 
-def _our_bake(obj, scene, folder, precision, frames, jobs=None, blender_writer=False):
+def _our_bake(
+    obj, scene, folder, precision, frames, jobs=None, blender_writer=False, spawned=False
+):
     """bake.bake() in this process, its workers' CPU time included; `blender_writer`: as
-    without the OpenEXR package (Blender's Image.save_render in this process)."""
+    without the OpenEXR package (Blender's Image.save_render in this process); `spawned`:
+    workers spawned as from Blender's UI, not forked."""
     from ocean_gerstner import exr_writer
     from ocean_gerstner.blender import bake
 
-    package = exr_writer.OpenEXR
+    package, fork = exr_writer.OpenEXR, bake._fork_workers
     if blender_writer:
         exr_writer.OpenEXR = None
+    if spawned:
+        bake._fork_workers = lambda: False
     try:
         c0, t0 = _cpu(), time.perf_counter()
         bake.bake(obj, scene, (1, frames), str(folder), precision, jobs=jobs)
         return _files(folder, frames, time.perf_counter() - t0, _cpu() - c0)
     finally:
-        exr_writer.OpenEXR = package
+        exr_writer.OpenEXR, bake._fork_workers = package, fork
 
 
 def _our_cli(blend, folder, frames, precision, jobs=None):
@@ -188,8 +194,10 @@ def _live_playback_ms(scene, frames):
 
 
 ROWS = {  # what each of our rows runs, for the table
-    "half": "`bake.bake()`, default: {jobs} worker processes",
-    "float": "`bake.bake()`, default: {jobs} worker processes",
+    "half": "`bake.bake()`, default: {jobs} worker processes, {default}",
+    "float": "`bake.bake()`, default: {jobs} worker processes, {default}",
+    "half, spawned": "`bake.bake()`: {jobs} worker processes, spawned (Blender's UI, macOS, "
+    "Windows)",
     "half, jobs 1": "`bake.bake(jobs=1)`: this process, OpenEXR package",
     "half, Blender writer": "`bake.bake()` without the OpenEXR package: this process, "
     "Blender's `Image.save_render`",
@@ -222,6 +230,9 @@ def run(log=print, quick=False):
                 ours[f"{precision}, CLI"].append(
                     _our_cli(blend, tmp / f"cli-{precision}{i}", frames, precision)
                 )
+            ours["half, spawned"].append(
+                _our_bake(obj, scene, tmp / f"spawned{i}", "half", frames, spawned=True)
+            )
             ours["half, jobs 1"].append(
                 _our_bake(obj, scene, tmp / f"one{i}", "half", frames, jobs=1)
             )
@@ -256,6 +267,7 @@ def run(log=print, quick=False):
         "frames": frames,
         "rounds": rounds,
         "jobs": bake_pool.default_jobs(),
+        "default": "forked (Linux without a UI)" if bake._fork_workers() else "spawned",
         "blender": median(theirs),
         "ours": {key: median(rows) for key, rows in ours.items()},
         "live_ms": live_ms,
@@ -294,8 +306,9 @@ def table(r):
     ]
     for key, o in r["ours"].items():
         ratios = ", ".join(f"{x:.2f}" for x in o["ratios"])
+        runs_as = ROWS[key].format(jobs=r["jobs"], default=r["default"])
         lines.append(
-            f"| ocean_gerstner, {key.split(',')[0]} | {ROWS[key].format(jobs=r['jobs'])} | "
+            f"| ocean_gerstner, {key.split(',')[0]} | {runs_as} | "
             f"{o['side']}² | {'/'.join(o['types'])} | {o['files_per_frame']} | "
             f"{o['fps']:.1f} ({o['fps'] / b['fps']:.2f}× [{ratios}]) | {o['cores']:.2f} | "
             f"{o['cores'] / o['fps'] * 1e3:.0f} | {o['bytes_per_frame'] / 1e6:.3f} |"
