@@ -201,11 +201,17 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         for c in range(3):
             pv[..., c] += shift[c]
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
-        # in float32, as the normals are written.
-        nz = nv[..., 2]
-        nv[..., 0] -= nz * grad[0]
-        nv[..., 1] -= nz * grad[1]
-        nv /= np.sqrt(np.einsum("...i,...i->...", nv, nv))[..., None]
+        # in float32, as the normals are written. Component by component: numpy's loops then
+        # run along a block's rows, where over the (..., 3) axis they run 3 elements at a time.
+        nx, ny, nz = (nv[..., c] for c in range(3))
+        nx -= nz * grad[0]
+        ny -= nz * grad[1]
+        length = nx * nx
+        length += ny * ny
+        length += nz * nz
+        np.sqrt(length, out=length)
+        for c in (nx, ny, nz):
+            np.divide(c, length, out=c)
         if axes is None:  # gathered copies (the grid's block is a view, already written)
             pos_v[inside], normals_v[inside] = pv, nv
         if "foam" in f:
