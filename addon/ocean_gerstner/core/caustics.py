@@ -35,7 +35,13 @@ def refract(sun, normal, ior=WATER_IOR):
     eta = 1.0 / ior
     cos_t = np.sqrt(1.0 - eta * eta * (1.0 - cos_i * cos_i))
     # t = η·(−ŝ) + (η cos θi − cos θt)·n: from air into water there is no total reflection.
-    t = -eta * sun + (eta * cos_i - cos_t)[..., None] * normal
+    # Component by component: broadcast over the (…, 3) axis, numpy's loops run 3 elements at
+    # a time (7× slower at 256²).
+    scale = eta * cos_i - cos_t
+    t = np.empty(np.shape(normal), dtype=np.result_type(normal, sun, np.float64))
+    for c in range(3):
+        np.multiply(scale, normal[..., c], out=t[..., c])
+        t[..., c] -= eta * sun[c]
     return t, cos_i
 
 
@@ -124,12 +130,24 @@ def _splat(u, v, weight, res):
     """Bilinear, periodic splat of `weight` at fractional pixel coordinates (u, v)."""
     u0, v0 = np.floor(u), np.floor(v)
     fu, fv = u - u0, v - v0
+    gu, gv = 1 - fu, 1 - fv
     i0, j0 = u0.astype(np.int64) % res, v0.astype(np.int64) % res
-    i1, j1 = (i0 + 1) % res, (j0 + 1) % res
-    index = np.concatenate([i0 * res + j0, i1 * res + j0, i0 * res + j1, i1 * res + j1])
-    w = np.concatenate([(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv]) * np.tile(
-        weight, 4
-    )
+    i1, j1 = i0 + 1, j0 + 1
+    i1[i1 == res] = 0
+    j1[j1 == res] = 0
+    i0 *= res
+    i1 *= res
+    # The four corners' indices and weights, corner after corner into one array each (the
+    # order bincount sums them in), without a temporary per corner.
+    n = len(weight)
+    index, w = np.empty(4 * n, np.int64), np.empty(4 * n)
+    for c, (i, j, a, b) in enumerate(
+        ((i0, j0, gu, gv), (i1, j0, fu, gv), (i0, j1, gu, fv), (i1, j1, fu, fv))
+    ):
+        part = slice(c * n, (c + 1) * n)
+        np.add(i, j, out=index[part])
+        np.multiply(a, b, out=w[part])
+        w[part] *= weight
     return np.bincount(index, weights=w, minlength=res * res).reshape(res, res)
 
 
