@@ -13,7 +13,7 @@ import functools
 import numpy as np
 
 from . import cascades, foam, lattice, lod, loop, ranges, report_waves
-from .fft_ocean import FFTOcean
+from .fft_ocean import FFTOcean, unit_vectors
 from .gerstner import WaveSet, point_table_bytes
 from .params import OceanParams
 from .sampling import GridSampler
@@ -170,7 +170,8 @@ class FFTModel(WaveModel):
             grid = self.ocean.evaluate(t, fields=fields, dtype=np.float32)
             out = {name: prepared.sampler(value) for name, value in grid.items()}
             if not prepared.sampler.on_grid:  # bilinear blends of unit vectors are a little short
-                out["normal"] /= np.linalg.norm(out["normal"], axis=1, keepdims=True)
+                n = out["normal"]  # component by component (over the (M, 3) axis: 8× slower)
+                out["normal"] = unit_vectors(n[:, 0], n[:, 1], n[:, 2], np.float32)
             into = prepared.rest_out if reuse else None
             out["position"] = np.add(out.pop("displacement"), prepared.rest, out=into)
         if foam_history is None:
