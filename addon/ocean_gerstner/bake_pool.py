@@ -3,7 +3,8 @@
 bpy, so each starts in a fraction of a second and none waits for another's GIL. Where the caller
 allows it (Linux, Blender without its UI: blender/bake.py), workers are forked from this process
 instead: they start with its imports (no 0.2-0.3 s of start-up each), touch none of Blender's
-state and leave by os._exit, so nothing of the copied Blender runs in them.
+state and leave by os._exit, so nothing of the copied Blender runs in them; where the system
+refuses the fork, that worker is spawned.
 
 A worker imports this package under the name it has here (e.g. `bl_ext.user_default.
 ocean_gerstner` for an installed extension) and with this process's `sys.path` (where the
@@ -80,7 +81,7 @@ def run(job, precision, jobs, progress=None, fork=False):
     try:
         for i, part in enumerate(job.split(jobs)):
             errors = tempfile.TemporaryFile()  # a file, not a pipe: a chatty worker never blocks
-            proc = _Forked(part, precision, errors) if fork else _spawn(part, precision, errors)
+            proc = _fork(part, precision, errors) if fork else _spawn(part, precision, errors)
             workers.append(proc)
             threading.Thread(target=_relay, args=(i, proc.stdout, reports), daemon=True).start()
         done, running = 0, len(workers)
@@ -116,6 +117,15 @@ def _spawn(part, precision, errors):
     return proc
 
 
+def _fork(part, precision, errors):
+    """A forked worker, or a spawned one where the system refuses the fork (a large Blender
+    under strict memory overcommit, a process limit): the bake goes on either way."""
+    try:
+        return _Forked(part, precision, errors)
+    except OSError:
+        return _spawn(part, precision, errors)
+
+
 class _Forked:
     """A worker forked from this process, with what run() uses of a spawned one's Popen."""
 
@@ -123,7 +133,12 @@ class _Forked:
         read, write = os.pipe()
         for stream in (sys.stdout, sys.stderr):  # nothing buffered here is written twice
             stream.flush()
-        self.pid = os.fork()
+        try:
+            self.pid = os.fork()
+        except OSError:
+            os.close(read)
+            os.close(write)
+            raise
         if self.pid == 0:
             status = 1
             try:

@@ -363,6 +363,35 @@ def test_a_forked_worker_that_breaks_ends_the_bake_and_leaves_this_process_worki
     assert len(done) == 12 and len(_exrs(tmp_path / "ok")) == 24
 
 
+@pytest.mark.skipif(sys.platform != "linux", reason="workers are forked on Linux only")
+def test_a_refused_fork_spawns_the_worker_instead(scene, tmp_path, monkeypatch):
+    """Where the system refuses to fork (strict memory overcommit under a large Blender, a
+    process limit), the bake spawns its workers and writes the same files."""
+    from ocean_gerstner import bake_pool
+    from ocean_gerstner.blender import bake
+
+    path, obj, scene = _ocean_blend(tmp_path)
+    bake.bake(obj, scene, folder=str(tmp_path / "forked"), jobs=2)
+
+    def refused():
+        raise OSError(errno.ENOMEM, "Cannot allocate memory")
+
+    spawned, spawn = [], bake_pool._spawn
+
+    def counted(*args):
+        spawned.append(args)
+        return spawn(*args)
+
+    monkeypatch.setattr(bake_pool.os, "fork", refused)
+    monkeypatch.setattr(bake_pool, "_spawn", counted)
+    bake.bake(obj, scene, folder=str(tmp_path / "refused"), jobs=2)
+    assert len(spawned) == 2
+    names = _exrs(tmp_path / "forked")
+    assert len(names) == 24 and _exrs(tmp_path / "refused") == names
+    for n in names:
+        assert (tmp_path / "refused" / n).read_bytes() == (tmp_path / "forked" / n).read_bytes()
+
+
 def test_both_writers_give_blender_the_same_pixels(scene, tmp_path, monkeypatch):
     """Blender's own EXR writer (the fallback without the OpenEXR package) is the reference for
     the package's files: Blender decodes equal pixels, of every field, half and float."""
