@@ -149,8 +149,12 @@ def run(job, write, progress=None, overlap=True):
     process, one of one per core, does one thing at a time."""
     fields = _evaluator(job)
     out = pathlib.Path(job.out)
-    pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
-    submit = pool.submit if overlap else _done_now
+    pool = (
+        concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ocean_gerstner_bake")
+        if overlap
+        else None
+    )
+    submit = _done_now if pool is None else pool.submit
     try:
         pending = submit(fields, job.times[0])
         for done, frame in enumerate(job.frames, 1):
@@ -162,7 +166,8 @@ def run(job, write, progress=None, overlap=True):
             if progress is not None:
                 progress(done, len(job.frames), frame)
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _done_now(fn, *args):

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import translate
 from ..core import wake as core_wake
+from ..core.fft_ocean import unit_vectors
 from . import animation, updater
 
 _cache = {}  # source session_uid -> (what it was built from, build number, KelvinWake)
@@ -206,12 +207,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         nx, ny, nz = (nv[..., c] for c in range(3))
         nx -= nz * grad[0]
         ny -= nz * grad[1]
-        length = nx * nx
-        length += ny * ny
-        length += nz * nz
-        np.sqrt(length, out=length)
-        for c in (nx, ny, nz):
-            np.divide(c, length, out=c)
+        unit_vectors(nx, ny, nz, np.float32, out=nv)
         if axes is None:  # gathered copies (the grid's block is a view, already written)
             pos_v[inside], normals_v[inside] = pv, nv
         if "foam" in f:

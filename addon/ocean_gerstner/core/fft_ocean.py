@@ -390,10 +390,11 @@ class FFTOcean:
         return np.stack(np.meshgrid(x, x, indexing="ij"), axis=-1)
 
 
-def unit_vectors(x, y, z, dtype=np.float64):
+def unit_vectors(x, y, z, dtype=np.float64, out=None):
     """Stack components into (..., 3) unit vectors; a zero vector becomes +z. The length is
     computed in the inputs' precision (float32 inputs stay float32, anything else is float64);
-    each component is scaled and cast straight into the output."""
+    each component is scaled and cast straight into the output: `out`, a (..., 3) array of
+    `dtype` if given (x, y and z may be its own components: normalised in place)."""
     x, y, z = (np.asarray(c) for c in (x, y, z))
     work = np.float32 if all(c.dtype == np.float32 for c in (x, y, z)) else np.float64
     x, y, z = np.broadcast_arrays(*(c.astype(work, copy=False) for c in (x, y, z)))
@@ -407,7 +408,7 @@ def unit_vectors(x, y, z, dtype=np.float64):
     if any_degenerate:
         length[degenerate] = 1.0
     inverse = np.divide(1.0, length, out=length)
-    v = np.empty(x.shape + (3,), dtype=dtype)
+    v = np.empty(x.shape + (3,), dtype=dtype) if out is None else out
     for i, c in enumerate((x, y, z)):
         np.multiply(c, inverse, out=v[..., i])
     if any_degenerate:

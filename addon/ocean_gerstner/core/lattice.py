@@ -669,7 +669,7 @@ def _assemble(f, out, work, chop, rest_x, rest_y, positions):
     length += np.square(jac, out=w1)
     np.sqrt(length, out=length)
     if np.minimum.reduce(length, axis=None) < _TINY:  # a zero vector becomes +z
-        normal[...] = unit_vectors(nx, ny, jac, np.float32)
+        unit_vectors(nx, ny, jac, np.float32, out=normal)
         return
     inverse = np.divide(1.0, length, out=length)
     np.multiply(nx, inverse, out=normal[..., 0])
