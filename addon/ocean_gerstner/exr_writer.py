@@ -1,20 +1,21 @@
-"""OpenEXR files written with the OpenEXR package: the Academy Software Foundation's own
-Python bindings (PyPI `openexr`), shipped as wheels inside the extension zip.
+"""OpenEXR files for bakes, written without bpy by exr_zip.py: the format's ZIP scanline layout
+encoded in numpy, deflated by libdeflate from the OpenEXR package (the Academy Software
+Foundation's own Python bindings, PyPI `openexr`, shipped as wheels inside the extension zip).
 
 Chosen for bakes over Blender's `Image.save_render` because it needs no bpy, so bake worker
 processes (bake_pool.py) write frames without starting Blender, one per core; Blender's writer
 holds Python's GIL, so one Blender process writes one file at a time. It is also faster
-(measured 11 ms against 20-25 ms for a 256² RGB half ZIP file). The layout is Blender's own:
+(measured 3.6 ms against 20-25 ms for a 256² RGB half file). The layout is Blender's own:
 scanline, ZIP, channels R, G, B (and A), half or float, no time stamp (the bytes are
 deterministic); Blender decodes identical pixels from either writer. Where the package is
-missing (the add-on run from source without it), blender/bake.py writes with Blender.
+missing (the add-on run from source without its wheels), blender/bake.py writes with Blender.
 """
 
-import ctypes
 import os
 
 import numpy as np
 
+from . import exr_zip
 from .bake_files import BakeError, temporary
 
 try:
@@ -23,39 +24,39 @@ except ImportError:
     OpenEXR = None
 
 TYPES = {"half": np.float16, "float": np.float32}
-# zlib level 1 for ZIP: a 256² frame's files compress in 8.6 ms instead of 14 ms and grow 5 %
-# (bench/results.md, bake section). OpenEXR's C API sets it (exr_set_default_zip_compression_level);
-# the package's Python API has no setting, so it is called in the package's own library where
-# that exports it (the manylinux wheel does), else the files keep the library's default level.
-ZIP_LEVEL = 1
-
-
-if OpenEXR is not None:
-    try:
-        ctypes.CDLL(OpenEXR.__file__).exr_set_default_zip_compression_level(ctypes.c_int(ZIP_LEVEL))
-    except (OSError, AttributeError):  # not exported by this build
-        pass
+DEFLATE = exr_zip.library_deflate(OpenEXR) or exr_zip.zlib_deflate
 
 
 def available():
     return OpenEXR is not None
 
 
-def write(path, values, precision):
-    """Write the (R, R) or (R, R, 3|4) field `values` (indexed [x, y]) to `path` through a
-    temporary file in the same folder. A one-channel field is written grey (R = G = B), as
-    Blender's writer does: ZIP stores the three copies in fewer bytes than a lone luminance
-    channel Y (measured on baked foam: 110 kB against 117 kB at 256²)."""
+def rows(values, precision):
+    """The EXR lines (height, channels, width) of the (R, R) or (R, R, 3|4) field `values`
+    (indexed [x, y]) and their channel names, in name order. Lines run from the top (largest
+    y) down, x fastest: each plane [x, y] flipped and transposed, cast in the same pass. A
+    one-channel field is grey (R = G = B), as Blender's writer does: ZIP stores the three copies
+    in fewer bytes than a lone luminance channel Y (measured on baked foam: 110 kB against
+    117 kB at 256²)."""
     v = np.asarray(values)
-    planes = [v] if v.ndim == 2 else [v[..., i] for i in range(v.shape[2])]
-    # EXR rows run from the top (largest y) down, x fastest: each plane [x, y] flipped and
-    # transposed, cast in the same pass; a grey field's one plane serves R, G and B
-    rows = [np.ascontiguousarray(p[:, ::-1].T, dtype=TYPES[precision]) for p in planes]
-    channels = dict(zip("RGBA", rows * 3 if v.ndim == 2 else rows, strict=False))
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    names = sorted("RGB" if v.ndim == 2 else "RGBA"[: v.shape[2]])
+    out = np.empty((v.shape[1], len(names), v.shape[0]), TYPES[precision])
+    if v.ndim == 2:
+        np.copyto(out[:, 0], v[:, ::-1].T, casting="unsafe")
+        out[:, 1:] = out[:, :1]
+        return out, names
+    for i, name in enumerate(names):
+        np.copyto(out[:, i], v[:, ::-1, "RGBA".index(name)].T, casting="unsafe")
+    return out, names
+
+
+def write(path, values, precision):
+    """Write the field `values` (rows()) to `path` through a temporary file in the same
+    folder."""
+    lines, names = rows(values, precision)
     tmp = temporary(path)
     try:
-        save_file(header, channels, tmp)
+        save_file(exr_zip.file_bytes(lines, names, DEFLATE, grey=np.ndim(values) == 2), tmp)
         os.replace(tmp, path)
     except (OSError, RuntimeError) as exc:
         raise BakeError(f"could not write {str(path)!r}: {exc}") from exc
@@ -63,7 +64,7 @@ def write(path, values, precision):
         tmp.unlink(missing_ok=True)
 
 
-def save_file(header, channels, path):
+def save_file(data, path):
     """The one call that writes an EXR (tests replace it to simulate a full disk)."""
-    with OpenEXR.File(header, channels) as f:
-        f.write(str(path))
+    with open(path, "wb") as f:
+        f.write(data)

@@ -294,7 +294,7 @@ def test_bad_input_is_refused_and_leaves_nothing(scene, tmp_path, monkeypatch):
         raise OSError(errno.ENOSPC, "No space left on device")
 
     # both writers (exr_writer.py's, and Blender's where the OpenEXR package is missing)
-    monkeypatch.setattr(exr_writer, "save_file", lambda header, channels, path: full_disk(path))
+    monkeypatch.setattr(exr_writer, "save_file", lambda data, path: full_disk(path))
     monkeypatch.setattr(bake, "save_image", lambda image, path, scene: full_disk(path))
     for writer in ("OpenEXR", "Blender"):
         if writer == "Blender":
