@@ -25,6 +25,7 @@ LINES = 16  # scanlines per ZIP chunk
 # zlib level 1: a 256² frame's files compress in 8.6 ms instead of 14 ms and grow 5 %
 # (bench/results.md, bake section)
 LEVEL = 1
+_GROUP_BYTES = 4 << 20  # raw bytes per group of chunks filtered at once
 _PIXEL_TYPE = {np.dtype(np.float16): 1, np.dtype(np.float32): 2}  # HALF, FLOAT
 _ZIP = 3
 
@@ -134,21 +135,27 @@ def _chunk_data(filtered, deflate, grey):
 def file_bytes(rows, names, deflate, grey=False):
     """The file of `rows` (height, channels, width), float16 or float32, C-ordered, top line
     first, its channels `names` in name order: bytes. `deflate`: library_deflate()'s or
-    zlib_deflate; `grey`: the channels are copies of one plane."""
+    zlib_deflate; `grey`: the channels are copies of one plane. Chunks are filtered a few MB at
+    a time, so the work buffers stay small beside a large image (written as one piece: a
+    256² frame's 34 pieces took 0.9 ms to write, joined 0.4)."""
     height = rows.shape[0]
     raw = rows.reshape(height, -1).view(np.uint8)
-    full = height // LINES  # the full chunks filtered together, a short last one alone
-    filtered = list(_predicted(raw[: full * LINES].reshape(full, -1))) if full else []
-    if height % LINES:
-        filtered += list(_predicted(raw[full * LINES :].reshape(1, -1)))
+    chunk_bytes = LINES * raw.shape[1]
+    group = max(1, _GROUP_BYTES // chunk_bytes) * LINES  # lines filtered together
+    pieces, sizes = [], []
+    for g in range(0, height, group):
+        block = raw[g : g + group]
+        full = len(block) // LINES  # a short last chunk is filtered alone
+        filtered = list(_predicted(block[: full * LINES].reshape(full, -1))) if full else []
+        if len(block) % LINES:
+            filtered += list(_predicted(block[full * LINES :].reshape(1, -1)))
+        for i, chunk in enumerate(filtered):
+            y = g + i * LINES
+            data = _chunk_data(chunk, deflate, grey)
+            if len(data) >= chunk.size:  # not smaller: stored as it is, as the library does
+                data = raw[y : y + LINES].tobytes()
+            pieces += [struct.pack("<ii", y, len(data)), data]
+            sizes.append(8 + len(data))
     head = header(names, rows.dtype, rows.shape[2], height)
-    pieces, offsets, pos = [], [], len(head) + 8 * len(filtered)
-    for i, chunk in enumerate(filtered):
-        y = i * LINES
-        data = _chunk_data(chunk, deflate, grey)
-        if len(data) >= chunk.size:  # not smaller: stored as it is, as the library does
-            data = raw[y : y + LINES].tobytes()
-        pieces += [struct.pack("<ii", y, len(data)), data]
-        offsets.append(pos)
-        pos += 8 + len(data)
-    return b"".join([head, struct.pack(f"<{len(offsets)}Q", *offsets), *pieces])
+    offsets = len(head) + 8 * len(sizes) + np.cumsum([0] + sizes[:-1], dtype=np.uint64)
+    return b"".join([head, offsets.astype("<u8").tobytes(), *pieces])

@@ -47,12 +47,18 @@ def _package_writes(path, values, precision):
         f.write(str(path))
 
 
+@pytest.mark.parametrize("groups", ["one group", "groups of 2 chunks"])
 @pytest.mark.parametrize("deflate", ["library", "zlib"])
 @pytest.mark.parametrize("precision", ["half", "float"])
 @pytest.mark.parametrize("shape", SHAPES, ids=lambda s: "x".join(map(str, s)))
-def test_the_package_reads_what_was_written(tmp_path, monkeypatch, deflate, precision, shape):
+def test_the_package_reads_what_was_written(
+    tmp_path, monkeypatch, deflate, precision, shape, groups
+):
     from ocean_gerstner import exr_writer, exr_zip
 
+    if groups != "one group":  # what a large image does: its chunks filtered a group at a time
+        lines, _ = exr_writer.rows(np.zeros(shape, np.float32), precision)
+        monkeypatch.setattr(exr_zip, "_GROUP_BYTES", 2 * exr_zip.LINES * lines[0].nbytes)
     if deflate == "library":
         assert exr_writer.DEFLATE is not exr_zip.zlib_deflate  # the manylinux wheel exports it
     else:
