@@ -10,8 +10,9 @@ grid ([i, j] = vertex i·n + j). `bake.json` records the parameters, frame range
 cascades and a checksum of everything the pixels depend on; a bake whose checksum differs from
 the current settings is stale.
 
-The EXR writer is the OpenEXR package (exr_writer.py, why there), and the frames are split over
-worker processes (bake_pool.py) that never import bpy. Without the package the bake runs in
+The EXR writer is exr_writer.py's (why there: its own encoder, the OpenEXR package's deflate),
+and the frames are split over worker processes (bake_pool.py) that never import bpy. Without
+the package the bake runs in
 this process with Blender's own image API: `Image.save_render(path, scene=<private scene>)`
 with that scene's `render.image_settings` (OPEN_EXR, colour depth "16" (half, the default) or
 "32", ZIP, RGB), which sets depth and codec per call, writes no time stamp and writes
