@@ -1,8 +1,8 @@
 """A scanline OpenEXR file with ZIP compression, encoded here in numpy: the header, the line
 offset table and the chunks, each chunk's bytes split and delta-predicted as the format's ZIP
 requires, then made a zlib stream. Faster than the OpenEXR package's `OpenEXR.File` (measured
-7.2 against 10.1 ms for a 256² frame's two RGB half files) and no larger (0.629 against 0.673
-MB), for two reasons:
+6.8-7.4 against 10.4 ms for a 256² frame's two RGB half files) and no larger (0.629 against
+0.674 MB), for two reasons:
 - its C++ writer copies every pixel through per-line frame-buffer slices before compressing;
 - the filtered low bytes of every value, noise, are stored, not deflated (_chunk_data).
 The deflate is libdeflate's, as in the library, through the package's extension module's
@@ -110,13 +110,13 @@ def _predicted(raw):
 
 
 def _chunk_data(filtered, deflate, grey):
-    """One chunk's zlib stream (RFC 1950) of its filtered bytes. Their first half holds every
-    value's low byte (of a float, its low mantissa bits): noise that deflate does not shrink,
-    deflated in vain in half its time. So it goes into stored deflate blocks, unless the
-    channels are `grey` copies of one plane or more than 1/16 of it repeats the byte before
-    (filtered to 128: a constant channel, a flat region), and the whole chunk is deflated; the
-    second half (signs, exponents, the top of the mantissa) is
-    deflated. A decoder reads the blocks as one stream."""
+    """One chunk's zlib stream (RFC 1950) of its filtered bytes. Their first half holds the even
+    bytes of every value, mantissa bits (a float's byte 2 also holds its exponent's lowest bit):
+    noise that deflate does not shrink, deflated in vain in half its time. So it goes into
+    stored deflate blocks and only the second half (signs, exponents, the top of the mantissa)
+    is deflated, unless the channels are `grey` copies of one plane or more than 1/16 of the
+    first half repeats the byte before (filtered to 128: a constant channel, a flat region);
+    then the whole chunk is deflated. A decoder reads the blocks as one stream."""
     half = (filtered.size + 1) // 2
     low = filtered[:half]
     if grey or np.count_nonzero(low == 128) * 16 > half:
