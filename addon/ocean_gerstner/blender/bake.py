@@ -12,11 +12,11 @@ the current settings is stale.
 
 The EXR writer is exr_writer.py's (why there: its own encoder, the OpenEXR package's deflate),
 and the frames are split over worker processes (bake_pool.py) that never import bpy. Without
-the package the bake runs in
-this process with Blender's own image API: `Image.save_render(path, scene=<private scene>)`
-with that scene's `render.image_settings` (OPEN_EXR, colour depth "16" (half, the default) or
-"32", ZIP, RGB), which sets depth and codec per call, writes no time stamp and writes
-Non-Color float pixels unchanged; a private scene keeps the user's render settings untouched.
+the package the bake runs in this process with Blender's own image API:
+`Image.save_render(path, scene=<private scene>)` with that scene's `render.image_settings`
+(OPEN_EXR, colour depth "16" (half, the default) or "32", ZIP, RGB), which sets depth and codec
+per call, writes no time stamp and writes Non-Color float pixels unchanged; a private scene
+keeps the user's render settings untouched.
 Blender decodes the same pixels from both writers.
 
 Every file is written to a temporary name in the same folder and renamed into place, so a

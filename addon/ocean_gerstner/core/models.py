@@ -171,7 +171,7 @@ class FFTModel(WaveModel):
             out = {name: prepared.sampler(value) for name, value in grid.items()}
             if not prepared.sampler.on_grid:  # bilinear blends of unit vectors are a little short
                 n = out["normal"]  # component by component (over the (M, 3) axis: 8× slower)
-                out["normal"] = unit_vectors(n[:, 0], n[:, 1], n[:, 2], np.float32)
+                unit_vectors(n[:, 0], n[:, 1], n[:, 2], np.float32, out=n)  # a fresh array
             into = prepared.rest_out if reuse else None
             out["position"] = np.add(out.pop("displacement"), prepared.rest, out=into)
         if foam_history is None:
