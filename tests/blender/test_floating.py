@@ -118,6 +118,47 @@ def test_a_pose_depends_on_its_frame_alone(scene):
     assert abs(boat.delta_location[2]) > 1e-4 and np.abs(boat.delta_rotation_euler[:2]).max() > 0
 
 
+def test_kept_poses_follow_every_edit_they_depend_on(scene):
+    # Poses are kept per frame (and fitted POSE_BLOCK at a time): after each edit below, a
+    # frame played before shows the pose a fresh process computes for the edited scene, not
+    # the kept one; played again with nothing edited, it keeps its pose bit for bit.
+    from ocean_gerstner.blender import animation, floating, runtime, surface
+
+    ocean, boat = _moving_boat(scene)
+    for frame in (31, 32, 33):
+        scene.frame_set(frame)
+
+    def pose(fresh=False):
+        if fresh:  # as a new process would: nothing kept
+            floating._caches_of.clear()
+            surface.forget()
+            runtime.clear()
+        (p,) = floating.poses(boat, scene, [33])
+        return np.concatenate([p.location, p.rotation.ravel()])
+
+    np.testing.assert_array_equal(pose(), pose())
+    fc = next(
+        c for c in animation._fcurves(boat) if (c.data_path, c.array_index) == ("location", 1)
+    )
+    edits = {
+        "a key moved": lambda: setattr(fc.keyframe_points[1].co, "y", 12.0),
+        "an interpolation": lambda: setattr(fc.keyframe_points[0], "interpolation", "CONSTANT"),
+        "the draft": lambda: setattr(boat.ocean_float, "draft", 0.4),
+        "the response": lambda: setattr(boat.ocean_float, "response_time", 0.3),
+        "the heading lock": lambda: setattr(boat.ocean_float, "lock_heading", True),
+        "the wind": lambda: setattr(ocean.ocean_gerstner, "wind_speed", 14.0),
+        "the ocean moved": lambda: setattr(ocean, "location", (3.0, -2.0, 0.5)),
+    }
+    for name, edit in edits.items():
+        before = pose()
+        edit()
+        scene.frame_set(32)
+        scene.frame_set(33)
+        now = pose()
+        assert not np.array_equal(now, before), name
+        np.testing.assert_array_equal(now, pose(fresh=True), err_msg=name)
+
+
 def test_bake_writes_the_live_motion_as_keyframes_and_stops_floating(scene):
     import bpy
 

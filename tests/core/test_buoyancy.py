@@ -156,12 +156,13 @@ def test_response_is_a_critically_damped_low_pass(omega_tau):
 
 @pytest.mark.parametrize("omega_tau", [0.5, 1.0, 2.0])
 def test_the_lattice_response_is_the_same_low_pass_within_its_interpolation(omega_tau):
-    # With a time_step Δ the planes sit on the lattice n·Δ, linear between nodes: the filter is
-    # still 1/(1 + iωτ)², up to the linear interpolant's error, at most (ωΔ)²/8 of the wave.
+    # With a time_step Δ the planes sit on the lattice n·Δ, a Catmull-Rom cubic between nodes:
+    # the filter is still 1/(1 + iωτ)², up to the cubic's error on a wave, (ωΔ)³/60 of it
+    # (0.2 % at ωΔ = 0.5; linear interpolation would err by 3 %).
     waves = _one_wave(qka=0.0)
     hull = buoyancy.Hull.box(0.3, 0.15)
     tau = omega_tau / OMEGA
-    step = 0.25 / OMEGA
+    step = 0.5 / OMEGA
     times = np.linspace(100.0, 100.0 + 2 * 2 * math.pi / OMEGA, 40, endpoint=False)
     basis = np.column_stack([np.cos(OMEGA * times), np.sin(OMEGA * times)])
 
@@ -172,11 +173,13 @@ def test_the_lattice_response_is_the_same_low_pass_within_its_interpolation(omeg
 
     ratio = phasor(response_time=tau, time_step=step, plane_cache={}) / phasor()
     expected = 1.0 / (1.0 - 1j * omega_tau) ** 2
-    assert abs(ratio - expected) < 0.01 + (OMEGA * step) ** 2 / 8 * abs(expected)
+    assert abs(ratio - expected) < 0.01 + (OMEGA * step) ** 3 / 60 * abs(expected)
     nodes, weights = buoyancy.lattice_weights(7.3, tau, step)
     assert np.array_equal(nodes, np.arange(nodes[0], nodes[-1] + 1))
-    assert nodes[-1] * step >= 7.3 > nodes[-2] * step
-    assert weights.sum() == pytest.approx(1.0) and weights.min() >= 0.0
+    # The cubic of the window's last piece reaches one node past it at each end.
+    assert nodes[-2] * step >= 7.3 > nodes[-3] * step
+    assert nodes[1] * step <= 7.3 - buoyancy.RESPONSE_WINDOW * tau < nodes[2] * step
+    assert weights.sum() == pytest.approx(1.0)
 
 
 def test_a_moving_float_responds_at_the_encounter_frequency():

@@ -2,14 +2,18 @@
 
 A floating object keeps its own location and rotation (keyframed or not: they steer it); the sea
 lifts and tilts it through its delta transform, which only this module writes. The pose at a
-frame is core.buoyancy.float_pose of that frame's scene time, with the object's path read from
+frame is core.buoyancy.float_poses of that frame's scene time, with the object's path read from
 its F-curves (animation.Track), so a frame renders the same pose alone or in sequence; it is
-set before the frame is evaluated (frame_change_pre). Blender composes delta rotations after
+set before the frame is evaluated (frame_change_pre). Whole frames are posed POSE_BLOCK at a
+time and kept while what they depend on stays (`poses`): a frame of playback then mostly checks
+that and writes the kept pose. Blender composes delta rotations after
 the object's own (world = R_delta·R_own), so R_delta is the tilt the water gives:
 R_delta = pose.matrix·Rz(heading)ᵀ.
 """
 
 import functools
+import math
+import struct
 from typing import NamedTuple
 
 import bpy
@@ -29,9 +33,13 @@ from . import animation, surface
 from .oceans import is_ocean
 from .panels import PropertiesPanel, SidebarPanel
 
-RESPONSE_SAMPLES = 24  # lattice planes over the response's window (Δ = 8τ/24, whole frames)
-_PLANE_CACHE_SIZE = 4096  # past planes kept per floating object (3 floats each)
-_plane_caches = {}  # object session_uid -> (what its planes depend on, {time index: plane})
+RESPONSE_SAMPLES = 16  # lattice planes over the response's window (Δ = 8τ/16, whole frames)
+POSE_BLOCK = 8  # whole frames posed together (aligned: frames b·8 .. b·8 + 7)
+_CACHE_SIZE = 4096  # planes (3 floats) and poses (~0.4 kB) kept per floating object
+# object session_uid -> [what its planes depend on, {lattice index: plane}, what its poses
+# depend on besides, {frame: FloatFrame}]
+_caches_of = {}
+_FLOAT3 = struct.Struct("3f")
 NO_OCEAN = "its ocean was deleted or is not set: not floating (pick an ocean)"
 
 
@@ -189,8 +197,10 @@ class FloatFrame(NamedTuple):
 
 
 def poses(obj, scene, frames):
-    """FloatFrame of floating `obj` at each frame, as float_pose gives it. ValueError if it
-    cannot float (no ocean, a tilted ocean, bad settings)."""
+    """FloatFrame of floating `obj` at each frame, as core.buoyancy.float_poses gives it.
+    ValueError if it cannot float (no ocean, a tilted ocean, bad settings). Poses are kept
+    while what they depend on stays; a whole frame not kept is posed with the rest of its
+    aligned POSE_BLOCK (one solve for their planes): a frame's pose is its own either way."""
     s = obj.ocean_float
     if s.ocean is None or not is_ocean(s.ocean):
         raise ValueError(NO_OCEAN)
@@ -200,56 +210,67 @@ def poses(obj, scene, frames):
         raise ValueError("it has a parent: floating objects must be unparented")
     world = surface.world_surface(s.ocean, scene)
     fps = animation.fps(scene)
-    track = animation.Track(obj)
-    hull = hull_of(s)
+    track = animation.track(obj)
     tau, step = response(s.response_time, fps)
-    cache = _plane_cache(obj, world, track, fps, step) if tau > 0 else None
-    out = []
+    planes, kept = _caches(obj, world, track, fps, step, tau)
+    frames = [float(f) for f in frames]
+    missing = set()
     for frame in frames:
-        pose = buoyancy.float_pose(
+        if frame not in kept:
+            whole = frame.is_integer()
+            block = math.floor(frame / POSE_BLOCK) * POSE_BLOCK if whole else None
+            missing.update(range(block, block + POSE_BLOCK) if whole else [frame])
+    if missing:
+        todo = sorted(float(f) for f in missing)
+        found = buoyancy.float_poses(
             world,
-            hull,
-            frame / fps,
+            hull_of(s),
+            [f / fps for f in todo],
             position=lambda t: track.values(t * fps)[0][:2],
             heading=lambda t: float(track.values(t * fps)[1][2]),
             lock_heading=s.lock_heading,
             response_time=tau,
             time_step=step,
-            plane_cache=cache,
+            plane_cache=planes,
         )
-        own_location, own_euler = track.values(frame)
-        own_rotation = np.array(Euler(tuple(own_euler), "XYZ").to_matrix())
-        tilt = pose.matrix @ animation.rotation_z(own_euler[2]).T
-        location = pose.location + np.array([0.0, 0.0, world.base])
-        out.append(FloatFrame(location, tilt @ own_rotation, own_location, tilt))
-    return out
+        for frame, pose in zip(todo, found, strict=True):
+            own_location, own_euler = track.values(frame)
+            own_rotation = np.array(Euler(tuple(own_euler), "XYZ").to_matrix())
+            tilt = pose.matrix @ animation.rotation_z(own_euler[2]).T
+            location = pose.location + np.array([0.0, 0.0, world.base])
+            kept[frame] = FloatFrame(location, tilt @ own_rotation, own_location, tilt)
+    return [kept[f] for f in frames]
 
 
 def response(response_time, fps):
     """(response time τ, lattice step in seconds or None) of the convolution: its planes fitted
     every whole number of frames, about RESPONSE_SAMPLES of them over its window, so that
-    consecutive frames share all but the newest (core.buoyancy.float_pose)."""
+    consecutive frames share all but the newest (core.buoyancy.float_poses)."""
     if response_time == 0:
         return 0.0, None
     span = buoyancy.RESPONSE_WINDOW * response_time * fps  # frames the convolution covers
     return float(response_time), max(1, round(span / RESPONSE_SAMPLES)) / fps
 
 
-def _plane_cache(obj, world, track, fps, step):
-    """The planes of `obj` at the lattice times n·step, kept while its sea, path, footprint
-    and step stay the same."""
+def _caches(obj, world, track, fps, step, tau):
+    """(planes {lattice index: plane}, poses {frame: FloatFrame}) of `obj`: the planes kept
+    while its sea, path, footprint and step stay the same, the poses while those and its
+    draft, heading lock and response do too (both emptied when they outgrow _CACHE_SIZE)."""
     s = obj.ocean_float
-    depends = (
+    planes_depend = (
         world,  # a new one for a new surface, transform or clock; held, so never reused
         fps,
         step,
         track.signature(),
         (tuple(s.hull_size), tuple(s.hull_centre)),
     )
-    entry = _plane_caches.get(obj.session_uid)
-    if entry is None or entry[0] != depends or len(entry[1]) > _PLANE_CACHE_SIZE:
-        entry = _plane_caches[obj.session_uid] = (depends, {})
-    return entry[1]
+    poses_depend = (s.draft, s.lock_heading, tau)
+    entry = _caches_of.get(obj.session_uid)
+    if entry is None or entry[0] != planes_depend or len(entry[1]) > _CACHE_SIZE:
+        entry = _caches_of[obj.session_uid] = [planes_depend, {}, poses_depend, {}]
+    if entry[2] != poses_depend or len(entry[3]) > _CACHE_SIZE:
+        entry[2:] = [poses_depend, {}]
+    return entry[1], entry[3]
 
 
 def _euler(matrix, compatible=None):
@@ -258,13 +279,14 @@ def _euler(matrix, compatible=None):
 
 
 def _write(obj, location, euler):
-    """Set the delta transform where it differs (each write tags the depsgraph)."""
-    new_loc = np.float32(location)
-    new_rot = np.float32(tuple(euler))
-    if np.any(np.float32(tuple(obj.delta_location)) != new_loc):
-        obj.delta_location = new_loc.tolist()
-    if np.any(np.float32(tuple(obj.delta_rotation_euler)) != new_rot):
-        obj.delta_rotation_euler = new_rot.tolist()
+    """Set the delta transform where it differs (each write tags the depsgraph). Compared as
+    the float32 Blender stores, in plain Python (a frame's few values: numpy calls cost more)."""
+    new_loc = _FLOAT3.unpack(_FLOAT3.pack(*(float(v) for v in location)))
+    new_rot = _FLOAT3.unpack(_FLOAT3.pack(*(float(v) for v in euler)))
+    if tuple(obj.delta_location) != new_loc:
+        obj.delta_location = new_loc
+    if tuple(obj.delta_rotation_euler) != new_rot:
+        obj.delta_rotation_euler = new_rot
 
 
 def _set_error(settings, message):
@@ -308,14 +330,16 @@ def update_scene(scene):
 def on_frame_change(scene, depsgraph=None):
     # frame_change_pre: the pose needs nothing the frame's evaluation makes (the F-curves and the
     # engine are read directly), and set before it, the frame's depsgraph (a render's too) sees
-    # it. Set in frame_change_post, the first render of a process drew the poses stale.
+    # it. Set in frame_change_post, the first render of a process drew the poses stale. The
+    # frame's F-curve reads are shared with its wakes until the updater's handler ends it.
+    animation.begin_frame()
     update_scene(scene)
 
 
 @bpy.app.handlers.persistent
 def on_load_post(*_args):
     # session_uids are new; a file may hold floaters whose ocean is gone: they stop, saying why.
-    _plane_caches.clear()
+    _caches_of.clear()
     surface.forget()
     for scene in bpy.data.scenes:
         update_scene(scene)
@@ -491,7 +515,7 @@ def register():
 
 
 def unregister():
-    _plane_caches.clear()
+    _caches_of.clear()
     surface.forget()
     bpy.types.VIEW3D_MT_object.remove(menu_float)
     del bpy.types.Object.ocean_float

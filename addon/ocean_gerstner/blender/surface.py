@@ -101,6 +101,30 @@ class WorldSurface:
         v = self.surface.velocity(self.local(points_xy), self.ocean_time(t))
         return (v if self._plain else v @ self.linear.T) * self.speed  # per scene second
 
+    def at_times(self, times):
+        """The surface at K scene times (core.query's Surface protocol, for heights_at)."""
+        return _WorldTimes(self, query.at_times(self.surface, self.ocean_time(np.asarray(times))))
+
+
+class _WorldTimes:
+    """A WorldSurface's local surface at K times, seen in world xy: D_h = A·D_h local, the
+    horizontal Jacobian A·J·A⁻¹ (the ocean is upright: its z axis is not coupled)."""
+
+    def __init__(self, world, local):
+        self._world, self._local = world, local
+
+    def horizontal(self, points):
+        d = self._local.horizontal(self._world.local(points))
+        return d if self._world._plain else d @ self._world.linear[:2, :2].T
+
+    def displacement_and_jacobian(self, points):
+        w = self._world
+        d, g = self._local.displacement_and_jacobian(w.local(points))
+        if w._plain:
+            return d, g
+        a = w.linear[:2, :2]
+        return d @ w.linear.T, np.einsum("ik,...kl,lj->...ij", a, g, w._a_inv)
+
 
 _worlds = {}  # (local surface, transform, clock) -> its WorldSurface, the last few kept
 

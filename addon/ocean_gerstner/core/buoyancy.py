@@ -24,11 +24,12 @@ with each cell's exact weight ∫h (normalised to 1, so a still plane stays stil
 function of t alone; with 24 samples it errs by < 1 % of the wave amplitude at any ωτ.
 
 An animation plays frames one after another, and each frame's midpoints are new times. With a
-`time_step` Δ the planes are fitted instead at the fixed times n·Δ and the plane between two of
-them taken as linear (the product trapezoid rule: each node weighs ∫h against its hat function,
-by Gauss–Legendre on every piece). Consecutive frames then share all their nodes but the newest:
-playback fits one plane per Δ, not per frame. The linear plane filters a wave by
-sinc²(ωΔ/2) ≈ 1 − (ωΔ)²/12: 0.9 % at ω = 4 rad/s for Δ = 1/12 s (two frames at 24 fps).
+`time_step` Δ the planes are fitted instead at the fixed times n·Δ and the plane between them
+taken as the Catmull-Rom cubic through them (each node weighs ∫h against its cardinal cubic, by
+Gauss–Legendre on every piece). Consecutive frames then share all their nodes but the newest,
+and the planes are fitted NODE_BLOCK nodes at a time in one solve (`query.heights_at`): playback
+solves once per NODE_BLOCK·Δ. The cubic errs on a wave by about (ωΔ)³/60 of its amplitude
+(linear interpolation: (ωΔ)²/8): 0.3 % at ω = 4 rad/s for Δ = 1/6 s (four frames at 24 fps).
 """
 
 import dataclasses
@@ -44,6 +45,7 @@ MAX_RESPONSE_TIME = 60.0  # seconds
 CUT_PER_LENGTH = 2.0  # the shortest wave a hull samples: its footprint's longer side / this
 HEIGHT_TOLERANCE = 1e-4  # m of the rest-point solve: heights err by < slope × 0.1 mm
 RESPONSE_WINDOW = 8.0  # response times covered by the convolution (h's tail beyond: 0.3 %)
+NODE_BLOCK = 8  # lattice planes fitted per solve (a frame of playback needs a new one per step)
 
 
 def _check_number(name, value, low, high, low_open=False, unit="m"):
@@ -141,21 +143,39 @@ _GAUSS = np.polynomial.legendre.leggauss(5)  # per lattice piece: h × hat exact
 
 def lattice_weights(t, response_time, step):
     """(nodes (K,) int, weights (K,)): the response convolution at time t with the plane taken
-    linear between the lattice times n·step, Σ w_n·plane(n·step); weights sum to 1."""
-    low, high = t - RESPONSE_WINDOW * response_time, t
-    first, last = math.floor(low / step), math.ceil(high / step)
-    nodes = np.arange(first, last + 1)
-    edges = np.clip(nodes * step, low, high)  # piece i lies between nodes i and i + 1
-    a, b = edges[:-1, None], edges[1:, None]
+    as the Catmull-Rom cubic through the lattice times n·step, Σ w_n·plane(n·step); weights sum
+    to 1 (the cubic reproduces a constant). The piece between nodes i and i + 1 draws on nodes
+    i − 1 .. i + 2, so the nodes run one past the window at each end."""
+    return _lattice_weights(np.array([float(t)]), response_time, step)[0]
+
+
+def _lattice_weights(times, response_time, step):
+    """lattice_weights at each of `times` (F,), computed together: a list of (nodes, weights),
+    each time's the same as asked alone (its own nodes, normalised over them alone)."""
+    low, high = times - RESPONSE_WINDOW * response_time, times
+    first, last = np.floor(low / step).astype(np.int64), np.ceil(high / step).astype(np.int64)
+    count = int((last - first).max())
+    starts = first[:, None] + np.arange(count)  # (F, pieces): piece i between nodes i, i + 1
+    a = np.clip(starts * step, low[:, None], high[:, None])[..., None]
+    b = np.clip((starts + 1) * step, low[:, None], high[:, None])[..., None]
     x, w = _GAUSS
-    u = 0.5 * (a + b) + 0.5 * (b - a) * x  # plane times inside each piece
-    lag = (t - u) / response_time
+    u = 0.5 * (a + b) + 0.5 * (b - a) * x  # plane times inside each piece (F, pieces, 5)
+    lag = (times[:, None, None] - u) / response_time
     mass = 0.5 * (b - a) * w * lag * np.exp(-lag)  # ∫h over each Gauss point's share
-    right = u / step - nodes[:-1, None]  # the right node's hat: 0 at the left node, 1 at it
-    weights = np.zeros(len(nodes))
-    weights[:-1] += (mass * (1.0 - right)).sum(axis=1)
-    weights[1:] += (mass * right).sum(axis=1)
-    return nodes, weights / weights.sum()
+    f = u / step - starts[..., None]  # the fraction of the piece: 0 at node i, 1 at node i + 1
+    f2, f3 = f * f, f * f * f
+    taps = np.stack([-f3 + 2 * f2 - f, 3 * f3 - 5 * f2 + 2, -3 * f3 + 4 * f2 + f, f3 - f2])
+    per_tap = 0.5 * (mass[None] * taps).sum(axis=-1)  # (4, F, pieces): nodes i − 1 + j
+    origin = int(first.min()) - 1
+    weights = np.zeros((len(times), int(first.max()) + count + 2 - origin))  # padded pieces too
+    rows = np.arange(len(times))[:, None]
+    for j in range(4):  # in piece order per tap: the same sums as for the time alone
+        np.add.at(weights, (rows, starts - 1 + j - origin), per_tap[j])
+    out = []
+    for row, lo, hi in zip(weights, (first - 1).tolist(), (last + 2).tolist(), strict=True):
+        w = row[lo - origin : hi - origin]
+        out.append((np.arange(lo, hi), w / w.sum()))
+    return out
 
 
 @functools.lru_cache(maxsize=16)  # the same for every frame of an object (read-only arrays)
@@ -173,10 +193,15 @@ def response_weights(response_time, samples):
     return lags, weights
 
 
-def float_pose(
+def float_pose(model, hull, t, position, heading=0.0, **options):
+    """The pose of `hull` floating on `model` at time t (s): `float_poses` of the one time."""
+    return float_poses(model, hull, [t], position, heading, **options)[0]
+
+
+def float_poses(
     model,
     hull,
-    t,
+    times,
     position,
     heading=0.0,
     lock_heading=True,
@@ -185,30 +210,31 @@ def float_pose(
     time_step=None,
     plane_cache=None,
 ):
-    """The pose of `hull` floating on `model` (a query.Surface or a model with an adapter:
-    WaveSet, FFTOcean) at time t (s), with its origin over world `position` (x, y) (m) and its
-    forward axis along `heading` (rad from +x, counter-clockwise). The object tilts with the
-    least-squares plane through the sea heights at its hull points and sits `hull.draft` below
-    it. `lock_heading` keeps the forward axis's compass direction exactly `heading` (euler[2]
-    == heading); otherwise the yawed object is tilted by the shortest rotation onto the plane
-    (a free body's small-tilt motion; its yaw then drifts slightly with the tilt).
-    `response_time` τ (s, 0 = none) low-passes the plane as the module says, over
-    `response_samples` past times (each costs one query of the hull points). For a moving
-    object, pass `position` and `heading` as functions of time (its animation): the past planes
-    are then fitted where and as the object was.
+    """The poses (a list of Pose) of `hull` floating on `model` (a query.Surface or a model
+    with an adapter: WaveSet, FFTOcean) at each of `times` (s), with its origin over world
+    `position` (x, y) (m) and its forward axis along `heading` (rad from +x,
+    counter-clockwise). The object tilts with the least-squares plane through the sea heights
+    at its hull points and sits `hull.draft` below it. `lock_heading` keeps the forward axis's
+    compass direction exactly `heading` (euler[2] == heading); otherwise the yawed object is
+    tilted by the shortest rotation onto the plane (a free body's small-tilt motion; its yaw
+    then drifts slightly with the tilt). `response_time` τ (s, 0 = none) low-passes the plane
+    as the module says, over `response_samples` past times (each costs one query of the hull
+    points). For a moving object, pass `position` and `heading` as functions of time (its
+    animation): the past planes are then fitted where and as the object was.
 
     `time_step` (s), with a response: the planes are fitted at the times n·time_step and the
     convolution runs over them as the module says (`response_samples` then unused);
     `plane_cache` (a dict the caller keeps for one object, path, hull and sea, emptied when any
     changes) memoises the plane at n·time_step by n. Frames of an animation share their planes
-    that way (playback fits one per time_step), and a plane is still a function of n alone.
+    that way, and a plane is a function of n alone (fitted with its aligned NODE_BLOCK).
 
     The heights come from the sea without its waves shorter than hull.length / CUT_PER_LENGTH
-    (the module says why)."""
+    (the module says why). A pose depends on its own time alone, not on the others asked with
+    it: the times are solved together only to share the work."""
     if not isinstance(hull, Hull):
         raise ValueError(f"hull = {hull!r} must be a Hull (e.g. Hull.box(length, width))")
     surface = query.band_limited(model, 2.0 * math.pi * CUT_PER_LENGTH / hull.length)
-    t = checks.time(t)
+    ts = np.array([checks.time(t) for t in np.atleast_1d(np.asarray(times, dtype=object))])
     tau = _check_number("response_time", response_time, 0.0, MAX_RESPONSE_TIME, unit="s")
     if not (isinstance(response_samples, (int, np.integer)) and 2 <= response_samples <= 256):
         raise ValueError(f"response_samples = {response_samples!r} must be an integer in [2, 256]")
@@ -216,35 +242,27 @@ def float_pose(
         time_step = _check_number("time_step", time_step, 0.0, MAX_RESPONSE_TIME, True, "s")
     if time_step is None or tau == 0.0:
         lags, weights = response_weights(tau, response_samples)
-        whens = t - lags
-        keys = whens.tolist()
+        fitted = [weights @ _planes(surface, hull, t - lags, position, heading) for t in ts]
     else:
-        nodes, weights = lattice_weights(t, tau, time_step)
-        keys, whens = nodes.tolist(), nodes * time_step
-    planes = []
-    for key, when in zip(keys, whens.tolist(), strict=True):
-        plane = None if plane_cache is None else plane_cache.get(key)
-        if plane is None:
-            xy, yaw = _where(position, heading, when)
-            c, s = math.cos(yaw), math.sin(yaw)
-            turn = np.array([[c, s], [-s, c]])
-            offsets = hull.points @ turn  # local → world directions
-            # Least-squares plane z = a + g·offset around the origin, from the P heights: fitted
-            # in the hull's frame (the fit is the hull's, rotations leave least squares alone),
-            # its local gradient turned to the world's.
-            a, *local = hull.fit @ query.heights(surface, xy + offsets, when, HEIGHT_TOLERANCE)
-            plane = np.array([a, *(turn.T @ local)])
-            if plane_cache is not None:
-                plane_cache[key] = plane
-        planes.append(plane)
-    a, gx, gy = weights @ np.array(planes)
-    xy, heading = _where(position, heading, t)
-    c, s = math.cos(heading), math.sin(heading)
+        cache = {} if plane_cache is None else plane_cache
+        fitted = [
+            weights @ _lattice_planes(surface, hull, nodes, time_step, position, heading, cache)
+            for nodes, weights in _lattice_weights(ts, tau, time_step)
+        ]
+    return [
+        _pose(plane, *_where(position, heading, t), lock_heading, hull.draft)
+        for plane, t in zip(fitted, ts.tolist(), strict=True)
+    ]
 
+
+def _pose(plane, xy, heading, lock_heading, draft):
+    """The Pose over `xy` with `heading` on the fitted plane (a, gx, gy)."""
+    a, gx, gy = (float(v) for v in plane)
+    c, s = math.cos(heading), math.sin(heading)
     normal = np.array([-gx, -gy, 1.0]) / math.sqrt(1.0 + gx * gx + gy * gy)
     if lock_heading:
         forward = np.array([c, s, gx * c + gy * s])
-        forward /= np.linalg.norm(forward)
+        forward /= math.sqrt(forward @ forward)
         (nx, ny, nz), (fx, fy, fz) = normal, forward  # normal × forward (np.cross: ~20 µs)
         port = [ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx]
         matrix = np.column_stack([forward, port, normal])
@@ -254,12 +272,40 @@ def float_pose(
     if lock_heading:
         euler[2] = heading  # exactly the given angle, with the caller's winding
     return Pose(
-        location=np.array([xy[0], xy[1], a - hull.draft]),
+        location=np.array([xy[0], xy[1], a - draft]),
         matrix=matrix,
         euler=euler,
-        heave=float(a),
+        heave=a,
         normal=normal,
     )
+
+
+def _lattice_planes(surface, hull, nodes, step, position, heading, cache):
+    """(K, 3) planes at the lattice times nodes·step, from `cache` (a dict by node) or fitted
+    with the rest of their aligned NODE_BLOCK (nodes b·NODE_BLOCK .. (b + 1)·NODE_BLOCK − 1, in
+    one solve): a node's plane is then the same whichever frame asked for it first."""
+    for block in sorted({n // NODE_BLOCK for n in nodes.tolist() if n not in cache}):
+        fit = np.arange(block * NODE_BLOCK, (block + 1) * NODE_BLOCK)
+        planes = _planes(surface, hull, fit * step, position, heading)
+        for n, plane in zip(fit.tolist(), planes, strict=True):
+            cache[n] = plane
+    return np.array([cache[n] for n in nodes.tolist()])
+
+
+def _planes(surface, hull, whens, position, heading):
+    """(K, 3) least-squares planes (a, gx, gy), z = a + g·offset around the object's origin,
+    through the heights at the hull's points where and as the object is at each time of
+    `whens` (K,): fitted in the hull's frame (the fit is the hull's, rotations leave least
+    squares alone), the gradient turned to the world's. One solve for all K times."""
+    where = [_where(position, heading, when) for when in whens.tolist()]
+    xy = np.array([w[0] for w in where])
+    yaw = np.array([w[1] for w in where])
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    px, py = hull.points[:, 0], hull.points[:, 1]
+    points = np.stack([xy[:, :1] + px * c - py * s, xy[:, 1:] + px * s + py * c], axis=-1)
+    a, lx, ly = hull.fit @ query.heights_at(surface, points, whens, HEIGHT_TOLERANCE).T
+    c, s = c[:, 0], s[:, 0]
+    return np.stack([a, c * lx - s * ly, s * lx + c * ly], axis=1)
 
 
 def _where(position, heading, t):

@@ -36,6 +36,7 @@ DEFAULT_TOLERANCE = 1e-6  # metres of |x0 + D_h(x0) − p|: heights then err by 
 MAX_ITERATIONS = 30
 _CHUNK = 4096  # points per block of the Gerstner sums: bounds (points × waves) temporaries
 _FFT_BLOCK_BYTES = 32 * 2**20  # bound of the direct Fourier sum's per-block temporaries
+_GROUPED_POINTS = 4096  # points heights_at solves at once (hulls: a few per time)
 DEFAULT_MEMORY_BUDGET = 2**30  # bytes an FFTSurface may hold
 _BANDS_KEPT = 4  # band-limited copies kept per surface (one per footprint size in use)
 # A band-limited surface sums in single precision: ~1e-7 of a sea of metres, under 1 µm, for
@@ -57,6 +58,13 @@ class Surface(Protocol):
 
     def velocity(self, points_xy, t):
         """∂D/∂t (M, 3) in m/s at fixed rest points: the surface particle's velocity."""
+
+
+# Optional, for solving many times at once (`heights_at`): `at_times(times (K,))` returning an
+# object whose `horizontal(points (K, P, 2))` gives D_h (K, P, 2) and whose
+# `displacement_and_jacobian(points (K, P, 2))` gives D (K, P, 3) and the horizontal Jacobian
+# (K, P, 2, 2), ∂D_i/∂x0_j for i, j in x, y, group k at times[k]. Surfaces without it are
+# evaluated one time at a time.
 
 
 class WaveSetSurface:
@@ -112,6 +120,9 @@ class WaveSetSurface:
                 block[:, 1, 0] = c[:, 2]
                 block[:, 2, 0], block[:, 2, 1] = sn[:, 2], sn[:, 3]
         return disp, jac
+
+    def at_times(self, times):
+        return _WaveSetTimes(self, np.asarray(times, dtype=np.float64))
 
     def velocity(self, points_xy, t):
         pts, t = checks.points(points_xy), checks.time(t)
@@ -188,6 +199,7 @@ class FFTSurface:
         self.ocean = ocean
         self._k_top = float(k[weight > 0].max(initial=0.0))  # the shortest wave summed
         self._cached = {}  # (kind, t) -> coefficients: a solve evaluates one t several times
+        self._group_terms = None  # at_times' multiplier products, built on first use
         self._bands = {}  # k_max -> band-limited copy
 
     def band_limited(self, k_max):
@@ -255,6 +267,13 @@ class FFTSurface:
         pts, t = self._local(points_xy), checks.time(t)
         return self._sum(pts, self._coefficients(t, "vel"))
 
+    def at_times(self, times):
+        times = np.asarray(times, dtype=np.float64)
+        terms = len(self._omega_index) * self._omega_index.shape[1] * 6
+        if len(times) * terms * np.dtype(self._complex).itemsize > _FFT_BLOCK_BYTES:
+            return _OneTimeAtATime(self, times)  # a whole tile's modes: a time's own coefficients
+        return _FFTTimes(self, times)
+
 
 class SurfaceSum:
     """Several surfaces displacing the same rest points, added: displacements, their
@@ -276,6 +295,9 @@ class SurfaceSum:
 
     def velocity(self, points_xy, t):
         return sum(s.velocity(points_xy, t) for s in self.surfaces)
+
+    def at_times(self, times):
+        return _SumTimes([at_times(s, times) for s in self.surfaces])
 
 
 # Models the core has, with their adapters. A model that provides the Surface methods itself
@@ -318,6 +340,109 @@ def band_limited(model, k_max):
         raise ValueError(f"k_max = {k_max!r} is outside the allowed range (0, inf] rad/m")
     cut = getattr(surface, "band_limited", None)
     return surface if cut is None else cut(float(k_max))
+
+
+class _WaveSetTimes:
+    """A WaveSetSurface at K times: θ = k·x0 − ω·t_k + φ per group."""
+
+    def __init__(self, surface, times):
+        w = surface.waves
+        self._s = surface
+        self._offset = phase.wrapped(w.phase[None] - np.multiply.outer(times, w.omega))[:, None]
+
+    def _angles(self, pts):
+        return phase.wrapped(pts @ self._s.waves.wavevector.T + self._offset)  # (K, P, W)
+
+    def horizontal(self, points):
+        with blas.one_thread():
+            return np.sin(self._angles(points)) @ self._s._jac_sin[:, :2]
+
+    def displacement_and_jacobian(self, points):
+        with blas.one_thread():
+            theta = self._angles(points)
+            c, sn = np.cos(theta) @ self._s._jac_cos, np.sin(theta) @ self._s._jac_sin[:, :2]
+        d = np.stack([sn[..., 0], sn[..., 1], c[..., 0]], axis=-1)
+        jac = np.stack([c[..., 1], c[..., 2], c[..., 2], c[..., 3]], axis=-1)
+        return d, jac.reshape(*jac.shape[:-1], 2, 2)
+
+
+class _FFTTimes:
+    """An FFTSurface at K times: the coefficients of D and its horizontal Jacobian (the first
+    six of its fields) once per time, then a batched product per group of points."""
+
+    def __init__(self, surface, times):
+        self._s = s = surface
+        if s._group_terms is None:
+            # The fields D (x, y, z), ∂Dx/∂x, ∂Dx/∂y, ∂Dy/∂y: multipliers [ky, field, kx]; A, B
+            # and ω's index [ky, kx] (h̃ = A·cos ωt + B·sin ωt).
+            s._group_terms = (
+                s._jac_multipliers[:, :6].astype(s._complex),
+                *(np.ascontiguousarray(v.T, dtype=s._complex) for v in (s._a, s._b)),
+                np.ascontiguousarray(s._omega_index.T),
+            )
+        m, a, b, index = s._group_terms
+        theta = phase.wrapped(np.multiply.outer(times, s._omega_distinct))
+        real = np.float32 if s._complex == np.complex64 else np.float64
+        c, sn = (f(theta).astype(real).take(index, axis=1) for f in (np.cos, np.sin))
+        spectrum = a * c  # (K, ky, kx)
+        spectrum += b * sn
+        self._coefficients = (m * spectrum[:, :, None, :]).reshape(len(times), len(m), -1)
+
+    def _sum(self, points, fields):
+        s = self._s
+        n = len(s._mx_dk)
+        pts = np.remainder(points, s.period)
+        ey = np.exp(1j * phase.wrapped(pts[..., 1:] * s._my_dk)).astype(s._complex, copy=False)
+        ex = np.exp(1j * phase.wrapped(pts[..., :1] * s._mx_dk)).astype(s._complex, copy=False)
+        with blas.one_thread():
+            rows = ey @ self._coefficients[..., : fields * n]
+        k, p = pts.shape[:2]
+        return np.einsum("kpfm,kpm->kpf", rows.reshape(k, p, fields, n), ex).real
+
+    def horizontal(self, points):
+        return self._sum(points, 2)
+
+    def displacement_and_jacobian(self, points):
+        v = self._sum(points, 6)
+        jac = np.stack([v[..., 3], v[..., 4], v[..., 4], v[..., 5]], axis=-1)
+        return v[..., :3], jac.reshape(*jac.shape[:-1], 2, 2)
+
+
+class _SumTimes:
+    def __init__(self, parts):
+        self._parts = parts
+
+    def horizontal(self, points):
+        return sum(p.horizontal(points) for p in self._parts)
+
+    def displacement_and_jacobian(self, points):
+        parts = [p.displacement_and_jacobian(points) for p in self._parts]
+        return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
+
+class _OneTimeAtATime:
+    """Any Surface at K times, by its own methods once per time."""
+
+    def __init__(self, surface, times):
+        self._s, self._times = surface, times
+
+    def displacement_and_jacobian(self, points):
+        parts = [
+            self._s.displacement_and_jacobian(p, t)
+            for p, t in zip(points, self._times, strict=True)
+        ]
+        d = np.stack([p[0] for p in parts])
+        return d, np.stack([p[1][:, :2, :] for p in parts])
+
+    def horizontal(self, points):
+        return self.displacement_and_jacobian(points)[0][..., :2]
+
+
+def at_times(surface, times):
+    """`surface` (a Surface) at the times (K,): its own `at_times` if it has one, else one time
+    at a time (see the Surface protocol)."""
+    own = getattr(surface, "at_times", None)
+    return _OneTimeAtATime(surface, times) if own is None else own(times)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -414,15 +539,18 @@ def _solve(surface, p, t, tolerance, max_iterations):
 
 
 def _newton_step(jac, r):
-    """−(I + ∂D_h/∂x0)⁻¹ r per point; where that matrix is (nearly) singular, the fixed-point
-    step −r instead (it moves towards the solution wherever ‖∂D_h/∂x0‖ < 1)."""
-    a, b = 1.0 + jac[:, 0, 0], jac[:, 0, 1]
-    c, d = jac[:, 1, 0], 1.0 + jac[:, 1, 1]
+    """−(I + ∂D_h/∂x0)⁻¹ r per point (jac (..., ≥2, 2), r (..., 2)); where that matrix is
+    (nearly) singular, the fixed-point step −r instead (it moves towards the solution wherever
+    ‖∂D_h/∂x0‖ < 1)."""
+    a, b = 1.0 + jac[..., 0, 0], jac[..., 0, 1]
+    c, d = jac[..., 1, 0], 1.0 + jac[..., 1, 1]
     det = a * d - b * c
     ok = np.abs(det) > 1e-9
     safe = np.where(ok, det, 1.0)
-    step = np.stack([-(d * r[:, 0] - b * r[:, 1]) / safe, -(a * r[:, 1] - c * r[:, 0]) / safe], 1)
-    return np.where(ok[:, None], step, -r)
+    step = np.stack(
+        [-(d * r[..., 0] - b * r[..., 1]) / safe, -(a * r[..., 1] - c * r[..., 0]) / safe], -1
+    )
+    return np.where(ok[..., None], step, -r)
 
 
 def heights(model, points_xy, t, tolerance=DEFAULT_TOLERANCE):
@@ -431,3 +559,46 @@ def heights(model, points_xy, t, tolerance=DEFAULT_TOLERANCE):
     p, t = checks.points(points_xy), checks.time(t)
     _check_solver(tolerance, MAX_ITERATIONS)
     return _solve(as_surface(model), p, t, tolerance, MAX_ITERATIONS)[1][:, 2]
+
+
+def heights_at(model, points, times, tolerance=DEFAULT_TOLERANCE):
+    """Heights (K, P) of the displaced surface above world points (K, P, 2), group k at
+    times[k] (K,): `heights` of K times in one solve (the surface's `at_times`). Newton's method
+    runs per point as in `query`, every point evaluated at every step and each one frozen once
+    it meets the tolerance, so a point's height depends on its own group and time alone."""
+    p = np.asarray(points, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64)
+    if p.ndim != 3 or p.shape[2] != 2 or not np.all(np.isfinite(p)):
+        raise ValueError(f"points has shape {p.shape}: it must be finite with shape (K, P, 2)")
+    if t.shape != p.shape[:1] or not np.all(np.isfinite(t)):
+        raise ValueError(f"times has shape {t.shape}: it must be finite with shape ({len(p)},)")
+    if p.shape[0] * p.shape[1] > _GROUPED_POINTS:
+        raise ValueError(
+            f"points holds {p.shape[0] * p.shape[1]} points, over the {_GROUPED_POINTS} heights_at "
+            "solves at once: split the times, or use heights for many points at one time"
+        )
+    _check_solver(tolerance, MAX_ITERATIONS)
+    surface = at_times(as_surface(model), t)
+    x = p - surface.horizontal(p)  # one fixed-point step
+    disp, jac = surface.displacement_and_jacobian(x)
+    r = x + disp[..., :2] - p
+    res = np.hypot(r[..., 0], r[..., 1])
+    damping = np.ones(res.shape)
+    done = res <= tolerance
+    for _ in range(MAX_ITERATIONS - 2):
+        if done.all():
+            break
+        step = _newton_step(jac, r) * damping[..., None]
+        x_try = np.where(done[..., None], x, x + step)
+        d_try, j_try = surface.displacement_and_jacobian(x_try)
+        r_try = x_try + d_try[..., :2] - p
+        res_try = np.hypot(r_try[..., 0], r_try[..., 1])
+        better = ~done & (res_try < res)
+        x = np.where(better[..., None], x_try, x)
+        disp = np.where(better[..., None], d_try, disp)
+        jac = np.where(better[..., None, None], j_try, jac)
+        r = np.where(better[..., None], r_try, r)
+        res = np.where(better, res_try, res)
+        damping = np.where(better, 1.0, np.where(done, damping, 0.5 * damping))
+        done = done | (res <= tolerance) | (damping <= 1e-6)
+    return disp[..., 2]
