@@ -120,9 +120,9 @@ def test_only_the_vertices_inside_the_wake_bounds_are_evaluated(scene, monkeypat
     counted = []
     evaluate_grid = wake.KelvinWake.evaluate_grid
 
-    def counting(self, xs, ys, t, fields=wake.GRID_FIELDS):  # the mesh is a grid: its axes
+    def counting(self, xs, ys, t, fields=wake.GRID_FIELDS, **kwargs):  # the mesh: its axes
         counted.append((len(xs) * len(ys), self.visible_bounds(t)))
-        return evaluate_grid(self, xs, ys, t, fields)
+        return evaluate_grid(self, xs, ys, t, fields, **kwargs)
 
     monkeypatch.setattr(wake.KelvinWake, "evaluate_grid", counting)
     scene.frame_set(12)
@@ -186,8 +186,10 @@ def test_a_turned_and_moved_ocean_gets_the_same_wake_in_its_own_axes():
 
 
 def test_on_the_mesh_grid_the_wake_block_is_the_masked_points():
-    # The mesh's grid takes the block of rows and columns inside the bounds (views); the same
-    # points shuffled are no grid and go through the mask: the same sea, point for point.
+    # The mesh's grid takes the block of rows and columns inside the bounds (views) from its
+    # world-axes table; the same points shuffled are no grid and go through the mask and the
+    # boat-frame table: the same sea, point for point, within the tables' interpolation bound
+    # ((π/16)²/2 of each field's peak; core/test_wake.py holds both to the exact sum).
     from ocean_gerstner.blender import mesh, wakes
     from ocean_gerstner.core import wake
 
@@ -208,5 +210,9 @@ def test_on_the_mesh_grid_the_wake_block_is_the_masked_points():
     assert wakes._grid_axes(rest) is not None and wakes._grid_axes(rest[shuffle]) is None
     touched = np.any(out[0][0] != rest, axis=1)
     assert 0.05 < touched.mean() < 0.9  # a block, not the whole sea
-    for grid, masked in zip(*out, strict=True):
-        np.testing.assert_allclose(grid, masked, atol=1e-6)
+    bound = (np.pi / 16) ** 2 / 2
+    flat = (rest, np.array([0, 0, 1], np.float32), 0.0)  # the sea without the wake
+    for grid, masked, still in zip(*out, flat, strict=True):
+        peak = np.abs(masked - still).max()
+        assert peak > 0
+        np.testing.assert_allclose(grid, masked, rtol=0, atol=bound * peak)

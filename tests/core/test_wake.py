@@ -432,8 +432,8 @@ def test_turns_speed_changes_and_start_ups_sum_the_emissions():
 
 @pytest.mark.parametrize("steady", [True, False])
 def test_a_grid_of_points_gets_the_same_wake_through_its_axes(steady):
-    # evaluate_grid turns the grid's axes into the boat frame (steady) or sums at its points:
-    # the same fields as evaluate at those points, as float32 planes.
+    # Without a spacing, evaluate_grid turns the grid's axes into the boat frame (steady) or
+    # sums at its points: the same fields as evaluate at those points, as float32 planes.
     if steady:
         w, t = _straight(U, 35.0, RADIUS, 10.0)
     else:
@@ -453,3 +453,74 @@ def test_a_grid_of_points_gets_the_same_wake_through_its_axes(steady):
         assert peak > 0
         # float32 boat-frame coordinates: ~1e-4 of a table node, far under its own bound
         np.testing.assert_allclose(planes, value, rtol=0, atol=1e-5 * peak)
+
+
+@pytest.mark.parametrize(
+    ("speed", "heading", "radius", "history", "step"),
+    [(5.0, 0.0, 1.2, 8.0, 200 / 255), (6.0, 30.0, 1.3, 10.0, 0.5), (4.0, 200.0, 1.0, 6.0, 1.7)],
+)
+def test_a_uniform_grid_takes_its_wake_from_its_world_table(speed, heading, radius, history, step):
+    # With its spacing a steady frame slices the grid's world-axes table (Catmull-Rom from the
+    # boat-frame one, then bilinear at Δ/m): the exact sum within the same bound as the
+    # boat-frame table's, on blocks of a grid anywhere in the pattern (here the visible box of
+    # a mesh whose vertices sit off the source's lattice); a second block of the same grid
+    # reuses the table.
+    w, t = _straight(speed, heading, radius, history)
+    assert w.steady(t) is not None
+    x0, y0, x1, y1 = w.visible_bounds(t)
+    origin = np.array([0.137, -0.291])  # the mesh's first vertex: any offset
+    xs, ys = (o + np.arange(math.ceil((a - o) / step), math.floor((b - o) / step)) * step
+              for o, a, b in zip(origin, (x0, y0), (x1, y1), strict=True))  # fmt: skip
+    grid = w.evaluate_grid(xs, ys, t, spacing=(step, step))
+    pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    exact = w.evaluate(pts, t, wake.GRID_FIELDS, exact=True)
+    for name, planes in grid.items():
+        assert planes.dtype == np.float32 and planes.shape[-2:] == (len(xs), len(ys))
+        value = exact[name].T.reshape(planes.shape)
+        peak = np.abs(value).max()
+        rms, worst = (
+            np.sqrt(np.mean((planes - value) ** 2)) / peak,
+            np.abs(planes - value).max() / peak,
+        )
+        print(f"{name}: world table − exact RMS {rms:.1e}, max {worst:.1e} of the peak")
+        assert 0 < worst < TABLE_BOUND and rms < TABLE_BOUND / 10
+    (table,) = w._grid_tables.values()
+    assert table  # built (within MAX_NODES), not the fallback
+    part = w.evaluate_grid(xs[5:40], ys[3:30], t, spacing=(step, step))
+    assert list(w._grid_tables.values()) == [table]
+    for name, planes in part.items():
+        np.testing.assert_allclose(planes, grid[name][..., 5:40, 3:30], rtol=0, atol=1e-6)
+
+
+def test_a_grid_spacing_that_is_not_its_axes_is_refused():
+    w, t = _straight(5.0, 0.0, 1.2, 8.0)
+    xs, ys = np.linspace(0, 10, 11), np.linspace(0, 5, 6)
+    with pytest.raises(ValueError, match=r"^xs is not a uniform axis of step 2 m"):
+        w.evaluate_grid(xs, ys, t, spacing=(2.0, 1.0))
+    with pytest.raises(ValueError, match=r"^spacing = \(1.0, 0.0\) must be two finite steps"):
+        w.evaluate_grid(xs, ys, t, spacing=(1.0, 0.0))
+
+
+def test_a_straight_run_is_steady_without_looking_at_its_emissions():
+    # A history inside one run of uniform motion is steady from the run's velocity alone: the
+    # same speed step and heading as the emissions' chord gives, and a `bounds` holding every
+    # emission's reach (the emissions' own box) within the steady tolerance. A kink in the path
+    # ends the run: frames whose history crosses it look at their emissions.
+    w, t = _straight(6.0, 30.0, 1.3, 10.0)
+    assert w._run_at(t)
+    live, weights, pos, _ = w._emissions(t)
+    speed, heading = w.steady(t)
+    chord_speed, chord_heading = w._steady(live, weights, pos)
+    assert abs(speed - chord_speed) <= w._speed_step
+    np.testing.assert_allclose(heading, chord_heading, atol=1e-9)
+    np.testing.assert_allclose(w._source(t), pos[0], rtol=0, atol=1e-9)
+    reach = w._extent[live][:, None]
+    own = np.concatenate([(pos - reach).min(axis=0), (pos + reach).max(axis=0)])
+    box = np.array(w.bounds(t))
+    assert np.all(box[:2] <= own[:2]) and np.all(box[2:] >= own[2:])
+    np.testing.assert_allclose(box, own, rtol=0, atol=2 * w._steady_tol)
+    times = np.arange(0.0, 40.0, 1 / 24)
+    kinked = np.stack([5.0 * times, np.where(times > 20.0, 0.5 * (times - 20.0), 0.0)], axis=1)
+    w = wake.KelvinWake(times, kinked, radius=1.3, history=10.0)
+    assert not w._run_at(25.0) and w.steady(25.0) is None  # its history turns at 20 s
+    assert w._run_at(35.0) and w.steady(35.0) is not None

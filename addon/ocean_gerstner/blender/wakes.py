@@ -12,6 +12,7 @@ evaluates it only at the vertices inside `wake.visible_bounds(t)`: the cost foll
 shown, not the sea.
 """
 
+import bisect
 import math
 
 import bpy
@@ -19,7 +20,6 @@ import numpy as np
 
 from .. import translate
 from ..core import wake as core_wake
-from ..core.fft_ocean import unit_vectors
 from . import animation, updater
 
 _cache = {}  # source session_uid -> (what it was built from, build number, KelvinWake)
@@ -48,7 +48,7 @@ def _path(obj, ocean, scene, depth):
     fade = core_wake.fade_time(fs.wake_radius, depth) * per_second
     start = fs.wake_frame_start - math.ceil(fs.wake_history * per_second + fade)
     frames = np.arange(start, fs.wake_frame_end + math.ceil(fade) + 1, dtype=np.float64)
-    track = animation.Track(obj)
+    track = animation.track(obj)
     xy = np.empty((len(frames), 2))
     centre = np.array(fs.hull_centre)
     for i, frame in enumerate(frames):
@@ -66,7 +66,7 @@ def wake_of(obj, ocean, scene):
     settings = (fs.wake_radius, fs.wake_depth, fs.wake_history, tuple(fs.hull_centre))
     clock = (fs.wake_frame_start, fs.wake_frame_end, animation.fps(scene))
     clock += (s.time_speed, s.time_offset)
-    key = (animation.Track(obj).signature(), settings, clock, depth, foam_decay)
+    key = (animation.track(obj).signature(), settings, clock, depth, foam_decay)
     cached = _cache.get(obj.session_uid)
     if cached is not None and cached[0] == key:
         return cached[1], cached[2]
@@ -113,10 +113,12 @@ def _times(m, v):
 
 
 _grid_memo = [None, None]  # [the rest array last seen, its grid axes or None]
+_IDENTITY = np.eye(3).tolist()
 
 
 def _grid_axes(rest):
-    """(x (n,), y (n,)) float64 axes if `rest` (M, 3) is an n × n grid in the mesh's order
+    """(x (n,), y (n,), (Δx, Δy), [x, y as lists]) float64 axes, mean steps and the axes as
+    lists if `rest` (M, 3) is an n × n grid in the mesh's order
     (vertex i·n + j at (x_i, y_j), both increasing), else None. Remembered for the array the
     updater keeps between frames, so a wake's region is two index ranges, found by bisection."""
     if _grid_memo[0] is rest:
@@ -132,7 +134,9 @@ def _grid_axes(rest):
             and np.array_equal(g[..., 0], np.broadcast_to(x[:, None], (n, n)))
             and np.array_equal(g[..., 1], np.broadcast_to(y[None, :], (n, n)))
         ):
+            # With the grid's steps, the same for every block (its world table's key).
             axes = x.astype(np.float64), y.astype(np.float64)
+            axes += (tuple(float(a[-1] - a[0]) / (n - 1) for a in axes), [a.tolist() for a in axes])
     _grid_memo[:] = rest, axes
     return axes
 
@@ -146,7 +150,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     a, b = lin[:2, :2], matrix[:2, 3]
     # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
     # need no product per vertex (they were a third of a steady wake's frame).
-    plain = np.array_equal(lin, np.eye(3))
+    plain = lin.tolist() == _IDENTITY
     lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     axes = _grid_axes(rest)
     if axes is None:
@@ -160,9 +164,14 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
         box = built.visible_bounds(t)
         if box is None:
             continue
-        corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
-        local = corners - b if plain else _times(a_inv, corners - b)
-        lo, hi = local.min(axis=0), local.max(axis=0)
+        if plain:  # the box in the ocean's axes: moved
+            lo, hi = (box[0] - b[0], box[1] - b[1]), (box[2] - b[0], box[3] - b[1])
+        else:  # turned and scaled: the box of its corners
+            corners = np.array(
+                [[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]]
+            )
+            local = _times(a_inv, corners - b)
+            lo, hi = local.min(axis=0), local.max(axis=0)
         if axes is None:
             xy = rest[:, :2]
             inside = np.flatnonzero(
@@ -174,19 +183,21 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             if not inside.size:
                 continue
         else:
+            ax, ay = axes[3]  # as lists: bisect, no numpy call per bound
             (i0, j0), (i1, j1) = (
-                [
-                    np.searchsorted(axis, bound, side)
-                    for axis, bound in zip(axes, bounds, strict=True)
-                ]
-                for bounds, side in ((lo, "left"), (hi, "right"))
+                (bisect.bisect_left(ax, lo[0]), bisect.bisect_left(ay, lo[1])),
+                (
+                    bisect.bisect_right(ax, hi[0]),
+                    bisect.bisect_right(ay, hi[1]),
+                ),
             )
             if i1 <= i0 or j1 <= j0:
                 continue
             inside = slice(i0, i1), slice(j0, j1)
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
-        if axes is not None and plain:  # a world grid: the wake turns its axes, not its points
-            f = built.evaluate_grid(axes[0][inside[0]] + b[0], axes[1][inside[1]] + b[1], t, fields)
+        if axes is not None and plain:  # a world grid: a block of its table, or its axes turned
+            xs, ys = axes[0][inside[0]] + b[0], axes[1][inside[1]] + b[1]
+            f = built.evaluate_grid(xs, ys, t, fields, spacing=axes[2])
             shift, grad = f["displacement"], f["gradient"]  # float32 planes (c, rows, columns)
         else:
             block = rest_v[inside]
@@ -203,11 +214,17 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             pv[..., c] += shift[c]
         # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
         # in float32, as the normals are written. Component by component: numpy's loops then
-        # run along a block's rows, where over the (..., 3) axis they run 3 elements at a time.
+        # run along a block's rows, where over the (..., 3) axis they run 3 elements at a time
+        # (but for the length, one einsum: 12 % less than squares and sums on a block's
+        # strided views, bit for bit the same). Unit normals in, so no length is zero.
         nx, ny, nz = (nv[..., c] for c in range(3))
         nx -= nz * grad[0]
         ny -= nz * grad[1]
-        unit_vectors(nx, ny, nz, np.float32, out=nv)
+        scale = np.einsum("...i,...i->...", nv, nv)
+        np.sqrt(scale, out=scale)
+        np.divide(1, scale, out=scale)
+        for c in (nx, ny, nz):
+            c *= scale
         if axes is None:  # gathered copies (the grid's block is a view, already written)
             pos_v[inside], normals_v[inside] = pv, nv
         if "foam" in f:

@@ -38,17 +38,21 @@ Steady frames. When every emission of a frame lies on a straight track at one sp
 _STEADY_TOL of the shortest wave that matters, `wake_steady.shortest_wave`) and none is faded by
 the path's ends, the wake and its foam are a fixed pattern in the source's frame: tabulated once
 per speed by the same sums (`wake_steady.BoatFrameTable`), a frame gathers them bilinearly at
-the points, at a cost of the points alone. That pattern's envelope decays away from the track
-(outside Kelvin's wedge, beyond the bow wave) before the rings' reach: `visible_bounds`
-leaves out the box where the table holds only values under the FLOOR_* constants. Any other frame
-(turns, speed changes, the start-up within the history) sums the emissions;
-`evaluate(..., exact=True)` always does.
+the points, at a cost of the points alone; on a uniform grid (a mesh's) `evaluate_grid` slices
+them from a world-axes resampling instead (`wake_steady.GridTable`). That pattern's envelope
+decays away from the track (outside Kelvin's wedge, beyond the bow wave) before the rings'
+reach: `visible_bounds` leaves out the box where the table holds only values under the FLOOR_*
+constants. Any other frame (turns, speed changes, the start-up within the history) sums the
+emissions; `evaluate(..., exact=True)` always does. Whether a frame is steady needs no look at
+its emissions when its whole history lies in one straight run of the path (samples within an
+eighth of the tolerance of a uniform line, found once per path): its chord, a few scalars.
 
 Foam: each emission leaves a Gaussian streak, width b + `foam_spread`·age, fading as
 e^{−age/foam_decay}, normalised by the distance the source travelled so a steady track is a
 smooth trail of peak 1 at the bow: foam = min(1, Σ ℓ_j/(√π w_j)·e^{−a_j/τ_f}·e^{−r_j²/w_j²}).
 """
 
+import bisect
 import math
 from collections import OrderedDict
 
@@ -136,6 +140,7 @@ class KelvinWake:
         if pos.shape != (len(tt), 2) or not np.all(np.isfinite(pos)):
             raise ValueError(f"positions has shape {pos.shape}: it must be finite, ({len(tt)}, 2)")
         self.times, self.positions = tt, pos
+        self._columns = tuple(np.ascontiguousarray(c) for c in pos.T)  # interp's fp, as it wants
         self.radius = b = _check("radius", radius, 0.0, 1e3, "m", low_open=True)
         self.draft = _check("draft", draft, -1e2, 1e2, "m")
         self.depth = _check("depth", depth, 0.1, math.inf, "m")
@@ -171,6 +176,8 @@ class KelvinWake:
             )
         self.ages, self._weights = _age_nodes(self.step, self.history)
         e = len(self.ages)
+        self._all_ages = np.arange(e)
+        self._weights.flags.writeable = self._all_ages.flags.writeable = False
         self.table_bytes = n_r * e * (8 * fields + 8) + _PAIRS * (20 + 8 * fields)
 
         self._reach = reach_speed * self.ages + _REACH_MIN * b
@@ -214,8 +221,17 @@ class KelvinWake:
         self._steady_tol = _STEADY_TOL * wake_steady.shortest_wave(b)
         # Speeds rounded to steps that move the oldest emission by at most half the tolerance.
         self._speed_step = self._steady_tol / self.history
+        # Straight runs of the path (samples within an eighth of the steady tolerance of a
+        # uniform line): a history inside one is steady without its emissions (`_steady_at`).
+        self._run_of = _straight_runs(tt, pos, self._steady_tol / 8.0).tolist()
+        self._positions_list = pos.tolist()
+        self._sourced = self._chorded = (None, None)  # (t, its source (x, y) / its chord)
+        self._run_boxes = {}  # (speed, heading turns) -> bounds less the source, steady runs
+        self._times_list = tt.tolist()  # for bisect: a frame's segment without numpy calls
         self._table_spacing = wake_steady.shortest_wave(b) / wake_steady.NODES_PER_WAVE
         self._tables = OrderedDict()
+        self._grid_tables = OrderedDict()  # (speed, heading turns, steps) -> GridTable or False
+        self._fits = {}  # speed -> whether its boat-frame table is within MAX_NODES
         self._emitted = (None, None)  # (t, its emissions)
         self._steadied = (None, None)  # (t, its steady())
 
@@ -230,12 +246,21 @@ class KelvinWake:
 
     def _emit(self, t):
         tau = t - self.ages
+        # Inside the path, past its start-up and before its end fade (a steady run's frames):
+        # every emission lives and no ramp weighs it (the general case's factors are all 1).
+        start = ((tau[-1] - self.times[0]) / self._ramp, (self.times[-1] - tau[0]) / self._ramp)
+        if min(start) >= 1.0:
+            pos = np.stack([np.interp(tau, self.times, xy) for xy in self._columns], 1)
+            segment = np.searchsorted(self.times, tau, side="right") - 1
+            speed = self._speed[np.clip(segment, 0, len(self._speed) - 1)]
+            pos.flags.writeable = speed.flags.writeable = False
+            return self._all_ages, self._weights, pos, speed
         live = np.flatnonzero((tau > self.times[0]) & (tau < self.times[-1]))
         tau = tau[live]
         weights = self._weights[live].copy()
         weights *= 1.0 - _smooth_fade((tau - self.times[0]) / self._ramp)
         weights *= 1.0 - _smooth_fade((self.times[-1] - tau) / self._ramp)
-        pos = np.stack([np.interp(tau, self.times, self.positions[:, i]) for i in (0, 1)], 1)
+        pos = np.stack([np.interp(tau, self.times, xy) for xy in self._columns], 1)
         segment = np.searchsorted(self.times, tau, side="right") - 1
         out = live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
         for a in out:
@@ -250,12 +275,50 @@ class KelvinWake:
         """(x_min, y_min, x_max, y_max) in metres outside which the wake is exactly zero at
         time t (the rings' reach and the foam streaks), or None if it is zero everywhere: pass
         only the mesh points inside to `evaluate`."""
-        live, _, pos, _ = self._emissions(checks.time(t))
+        t = checks.time(t)
+        if self._run_at(t):  # the emissions lie along a uniform line: its box, moved
+            sx, sy = self._source(t)
+            x0, y0, x1, y1 = self._run_box(*self._chord(t))
+            return sx + x0, sy + y0, sx + x1, sy + y1
+        live, _, pos, _ = self._emissions(t)
         if not live.size:
             return None
-        reach = self._extent[live]
-        lo, hi = (pos - reach[:, None]).min(axis=0), (pos + reach[:, None]).max(axis=0)
+        reach = (self._extent if live is self._all_ages else self._extent[live])[:, None]
+        lo, hi = (pos - reach).min(axis=0), (pos + reach).max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    def _run_at(self, t):
+        """True if the source's whole history at t lies in one straight run and no ramp weighs
+        the frame (past the start-up, before the end fade)."""
+        tau0 = t - self.ages[-1]  # the oldest emission
+        if (tau0 - self.times[0]) / self._ramp < 1.0 or (self.times[-1] - t) / self._ramp < 1.0:
+            return False
+        last = len(self._times_list) - 2
+        first, now = (min(bisect.bisect_right(self._times_list, x) - 1, last) for x in (tau0, t))
+        return self._run_of[first] == self._run_of[now]
+
+    def _source(self, t):
+        """The source's (x, y) at t, as floats: the path's linear interpolation (the last t's
+        kept: a frame asks it several times)."""
+        if self._sourced[0] != t:
+            self._sourced = t, _on_path(self._times_list, self._positions_list, t)
+        return self._sourced[1]
+
+    def _run_box(self, speed, heading):
+        """(x0, y0, x1, y1): `bounds` less the source's position on a steady frame in a straight
+        run, the emissions placed on their uniform line (off it by under the steady tolerance,
+        the heading rounded to 1e-6 rad: both padded)."""
+        turns = round(math.atan2(heading[1], heading[0]) * 1e6)
+        box = self._run_boxes.get((speed, turns))
+        if box is None:
+            if len(self._run_boxes) > 64:
+                self._run_boxes.clear()
+            angle = turns * 1e-6
+            along = -np.outer(self.ages, speed * np.array([math.cos(angle), math.sin(angle)]))
+            reach = self._extent[:, None] + self._steady_tol + 1e-6 * (speed * self.history)
+            lo, hi = (along - reach).min(axis=0), (along + reach).max(axis=0)
+            box = self._run_boxes[(speed, turns)] = (*lo.tolist(), *hi.tolist())
+        return box
 
     def visible_bounds(self, t):
         """Like `bounds`, but on a steady frame the smaller box outside which every field is
@@ -272,14 +335,14 @@ class KelvinWake:
         support = self._table(speed)[1]
         if support is None:
             return None
-        pos = self._emissions(t)[2]
+        sx, sy = self._source(t)
         x_lo, x_hi, y_max = support
-        along = np.array([x_lo, x_hi, x_lo, x_hi])
-        across = np.array([-y_max, -y_max, y_max, y_max])
-        x = pos[0, 0] + along * ex - across * ey
-        y = pos[0, 1] + along * ey + across * ex
-        lo = max(box[0], x.min()), max(box[1], y.min())  # both boxes hold all over a floor
-        hi = min(box[2], x.max()), min(box[3], y.max())
+        ex, ey = float(ex), float(ey)
+        corners = [(a, c) for a in (x_lo, x_hi) for c in (-y_max, y_max)]
+        x = [sx + a * ex - c * ey for a, c in corners]
+        y = [sy + a * ey + c * ex for a, c in corners]
+        lo = max(box[0], min(x)), max(box[1], min(y))  # both boxes hold all over a floor
+        hi = min(box[2], max(x)), min(box[3], max(y))
         if lo[0] > hi[0] or lo[1] > hi[1]:
             return None
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
@@ -295,11 +358,39 @@ class KelvinWake:
         """`_steady` of the emissions at t, kept for the last t asked (a frame asks
         `visible_bounds`, then evaluates)."""
         if self._steadied[0] != t:
-            self._steadied = t, self._steady(*self._emissions(t)[:3])
+            if self._run_at(t):  # every emission within the tolerance of its chord's motion
+                speed, heading = self._chord(t)
+                steady = (speed, heading) if self._table_fits(speed) else None
+            else:
+                steady = self._steady(*self._emissions(t)[:3])
+            self._steadied = t, steady
         return self._steadied[1]
 
+    def _chord(self, t):
+        """(speed, heading) of the source's history at t as `_steady` takes them from its
+        chord: the speed rounded to its step."""
+        if self._chorded[0] != t:
+            x1, y1 = self._source(t)
+            x0, y0 = _on_path(self._times_list, self._positions_list, t - self.ages[-1])
+            length = math.hypot(x1 - x0, y1 - y0)
+            speed = round(length / self.history / self._speed_step) * self._speed_step
+            heading = ((x1 - x0) / length, (y1 - y0) / length) if length > 0 else (1.0, 0.0)
+            self._chorded = t, (speed, np.array(heading))
+        return self._chorded[1]
+
+    def _table_fits(self, speed):
+        fits = self._fits.get(speed)
+        if fits is None:
+            if len(self._fits) > 64:
+                self._fits.clear()
+            nx, ny = wake_steady.node_counts(*self._table_box(speed), self._table_spacing)
+            fits = self._fits[speed] = nx * ny <= wake_steady.MAX_NODES
+        return fits
+
     def _steady(self, live, weights, pos):
-        if len(live) != len(self.ages) or not np.array_equal(weights, self._weights):
+        if weights is not self._weights and (
+            len(live) != len(self.ages) or not np.array_equal(weights, self._weights)
+        ):
             return None  # start-up or end within the history: the ramps weigh emissions
         chord = pos[0] - pos[-1]  # ages[0] = 0 (the source now), ages[-1] = history
         length = math.hypot(*chord)
@@ -308,8 +399,7 @@ class KelvinWake:
         track = pos[0] - np.outer(self.ages, speed * heading)
         if np.abs(pos - track).max() > self._steady_tol:
             return None
-        nx, ny = wake_steady.node_counts(*self._table_box(speed), self._table_spacing)
-        return (speed, heading) if nx * ny <= wake_steady.MAX_NODES else None
+        return (speed, heading) if self._table_fits(speed) else None
 
     def _table_box(self, speed):
         """(x_lo, x_hi, y_max) of the steady wake's support in the boat frame: the emissions'
@@ -326,7 +416,6 @@ class KelvinWake:
         fields = checks.fields(fields, FIELDS)
         pts, t = checks.points(points_xy), checks.time(t)
         m = len(pts)
-        live, weights, pos, speed = self._emissions(t)
         slopes = "gradient" in fields or "normal" in fields
         horizontal = "displacement" in fields and self.choppiness > 0
         packed = self._packed if slopes or horizontal else self._packed_height
@@ -336,9 +425,10 @@ class KelvinWake:
         foam = "foam" in fields and self.foam_decay > 0
         steady = None if exact or not (waves or foam) else self._steady_at(t)
         if steady is not None:
-            table = self._from_table(pts, pos[0], *steady)  # the foam's sum is its last row
+            table = self._from_table(pts, self._source(t), *steady)  # foam: its last row
             acc, foam_sum = table[:rows], table[-1]
         else:
+            live, weights, pos, speed = self._emissions(t)
             acc = self._wave_sum(pts, live, weights, pos, packed) if waves else None
             foam_sum = self._foam(pts, live, weights, pos, speed) if foam else None
         if acc is None:
@@ -357,23 +447,43 @@ class KelvinWake:
             out["foam"] = np.minimum(foam_sum, 1.0) if foam else np.zeros(m)
         return out
 
-    def evaluate_grid(self, xs, ys, t, fields=GRID_FIELDS):
+    def evaluate_grid(self, xs, ys, t, fields=GRID_FIELDS, spacing=None):
         """`evaluate` at the world grid points (xs[i], ys[j]) (axes (nx,), (ny,)), as float32
-        planes: "displacement" (3, nx, ny), "gradient" (2, nx, ny), "foam" (nx, ny). A steady
-        frame turns the grid's two axes into the boat frame and gathers its table there (no
-        turn per point, in and out: about 40 % less than `evaluate` on the same points); any
-        other frame sums the emissions at the grid's points."""
+        planes: "displacement" (3, nx, ny), "gradient" (2, nx, ny), "foam" (nx, ny). Any frame
+        that is not steady sums the emissions at the grid's points. A steady frame with
+        `spacing` (Δx, Δy), the steps of a uniform grid of which xs, ys are a block (a mesh's:
+        xs[i] = xs[0] + i·Δx), takes the block from that grid's world-axes table
+        (`wake_steady.GridTable`: built once per speed, heading and spacing, then four slices
+        weighted, a tenth of the gather); otherwise (or where the block leaves that table) it
+        turns the grid's two axes into the boat frame and gathers its table there (no turn per
+        point, in and out: about 40 % less than `evaluate` on the same points)."""
         fields = checks.fields(fields, GRID_FIELDS)
         t = checks.time(t)
         xs, ys = (np.asarray(a, dtype=np.float64).ravel() for a in (xs, ys))
         shape = (len(xs), len(ys))
+        steps = None if spacing is None else _steps(spacing, xs, ys)
         steady = self._steady_at(t)
         if steady is None:
             pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
             f = self.evaluate(pts, t, fields)
             return {k: v.T.reshape(v.shape[1:] + shape).astype(np.float32) for k, v in f.items()}
+        source = self._source(t)
+        table = None if steps is None else self._grid_table(*steady, steps)
+        block = table and table.block(xs[0] - source[0], ys[0] - source[1], shape)
+        if block is not None:
+            out = {}
+            if "displacement" in fields:
+                out["displacement"] = block[:3]
+            if "gradient" in fields:
+                out["gradient"] = block[3:5]
+            if "foam" in fields:
+                out["foam"] = (
+                    np.minimum(block[5], np.float32(1), out=block[5])
+                    if table.rows == 6
+                    else np.zeros(shape, np.float32)
+                )
+            return out
         speed, (ex, ey) = steady
-        source = self._emissions(t)[2][0]
         ax, ay = xs - source[0], ys - source[1]
         acc = self._table(speed)[0].on_grid((ax * ex, ay * ey), (-ax * ey, ay * ex))
         ex, ey = np.float32(ex), np.float32(ey)
@@ -381,12 +491,12 @@ class KelvinWake:
         if "displacement" in fields:
             if len(self._packed) == 6:  # the horizontal rows (none at choppiness 0)
                 chop = np.float32(self.choppiness)
-                dx, dy = (chop * v for v in _turn(acc[3], acc[4], ex, ey))
+                dx, dy = (chop * v for v in wake_steady.turn(acc[3], acc[4], ex, ey))
             else:
                 dx = dy = np.zeros(shape, np.float32)
             out["displacement"] = np.stack([dx, dy, acc[0]])
         if "gradient" in fields:
-            out["gradient"] = np.stack(_turn(acc[1], acc[2], ex, ey))
+            out["gradient"] = np.stack(wake_steady.turn(acc[1], acc[2], ex, ey))
         if "foam" in fields:
             foam = self.foam_decay > 0
             out["foam"] = (
@@ -413,7 +523,7 @@ class KelvinWake:
         acc = table(local)
         ex, ey = np.float32(ex), np.float32(ey)  # the table's float32 (NumPy 2 would upcast)
         for r in range(1, len(self._packed) - 1, 2):  # (x', y') pairs of the waves → (x, y)
-            acc[r], acc[r + 1] = _turn(acc[r], acc[r + 1], ex, ey)
+            acc[r], acc[r + 1] = wake_steady.turn(acc[r], acc[r + 1], ex, ey)
         return acc
 
     def _table(self, speed):
@@ -453,6 +563,40 @@ class KelvinWake:
                 self.table_bytes -= self._tables.popitem(last=False)[1][0].nbytes
         self._tables.move_to_end(speed)
         return table
+
+    def _grid_table(self, speed, heading, steps):
+        """The GridTable of the steady wake at `speed` and `heading` for a grid of `steps`, or
+        None if it would exceed wake_steady.MAX_NODES. Headings are rounded to turns that move
+        the pattern's farthest node by a quarter of the steady tolerance (a frame's heading
+        comes from its track's chord, a few ulps apart from frame to frame)."""
+        table, support = self._table(speed)
+        if support is None:
+            return None
+        x_lo, x_hi, y_max = support
+        quantum = 0.25 * self._steady_tol / math.hypot(max(-x_lo, x_hi), y_max)
+        turns = round(math.atan2(heading[1], heading[0]) / quantum)
+        key = (speed, turns, steps)
+        grid = self._grid_tables.get(key)
+        if grid is None:
+            angle = turns * quantum
+            grid = wake_steady.GridTable(
+                table,
+                (math.cos(angle), math.sin(angle)),
+                self.choppiness,
+                support,
+                steps,
+                self._table_spacing,
+            )
+            if grid.nodes > wake_steady.MAX_NODES:
+                grid = False  # remembered: frames then gather from the boat-frame table
+            else:
+                self.table_bytes += grid.nbytes
+            self._grid_tables[key] = grid
+            if len(self._grid_tables) > _STEADY_TABLES:
+                dropped = self._grid_tables.popitem(last=False)[1]
+                self.table_bytes -= dropped.nbytes if dropped else 0
+        self._grid_tables.move_to_end(key)
+        return grid or None
 
     def _wave_block(self, p, src, ages, weight, packed, work):
         """(2·F − 1, P): the height and the x and y of the radial fields (slope, horizontal
@@ -514,9 +658,55 @@ class KelvinWake:
         return foam  # clipped to 1 by the caller (after a table's interpolation)
 
 
-def _turn(along, across, ex, ey):
-    """A boat-frame vector's (along, across) components in world axes, heading (ex, ey)."""
-    return along * ex - across * ey, along * ey + across * ex
+def _on_path(times, positions, t):
+    """(x, y) floats of a path (lists of its times and (x, y)) at t, linear between samples,
+    held at its ends: np.interp's, without numpy calls for one point."""
+    last = len(times) - 2
+    i = max(0, min(bisect.bisect_right(times, t) - 1, last))
+    f = min(max((t - times[i]) / (times[i + 1] - times[i]), 0.0), 1.0)
+    (x0, y0), (x1, y1) = positions[i], positions[i + 1]
+    return x0 + f * (x1 - x0), y0 + f * (y1 - y0)
+
+
+def _straight_runs(times, positions, tolerance):
+    """The run of each path segment (T − 1,): maximal ranges of samples, found greedily, that
+    all lie within `tolerance` (m) of their range's uniform motion (the chord from its first
+    sample to its last, at the time it takes): a history inside one run is steady to within
+    the steady tolerance without looking at its emissions (`_steady_at`)."""
+    run_of = np.empty(len(times) - 1, dtype=np.int64)
+
+    def uniform(a, b):
+        f = ((times[a : b + 1] - times[a]) / (times[b] - times[a]))[:, None]
+        line = positions[a] + f * (positions[b] - positions[a])
+        return np.abs(positions[a : b + 1] - line).max() <= tolerance
+
+    start, run, last = 0, 0, len(times) - 1
+    while start < last:
+        good, step = start + 1, 1  # one segment is always uniform
+        while good + step <= last and uniform(start, good + step):  # gallop, then bisect
+            good, step = good + step, 2 * step
+        bad = min(good + step, last + 1)
+        while bad - good > 1:
+            mid = (good + bad) // 2
+            good, bad = (mid, bad) if uniform(start, mid) else (good, mid)
+        run_of[start:good] = run
+        start, run = good, run + 1
+    return run_of
+
+
+def _steps(spacing, xs, ys):
+    """(Δx, Δy) floats: `spacing` checked against the block's axes (their ends within 1e-3 of a
+    step of xs[0] + (n − 1)·Δx)."""
+    try:
+        steps = tuple(float(d) for d in spacing)
+    except (TypeError, ValueError):
+        steps = ()
+    if len(steps) != 2 or not all(math.isfinite(d) and d > 0 for d in steps):
+        raise ValueError(f"spacing = {spacing!r} must be two finite steps > 0 (Δx, Δy) in metres")
+    for name, axis, d in (("xs", xs, steps[0]), ("ys", ys, steps[1])):
+        if abs(float(axis[-1]) - float(axis[0]) - (len(axis) - 1) * d) > 1e-3 * d:
+            raise ValueError(f"{name} is not a uniform axis of step {d:g} m (spacing {spacing!r})")
+    return steps
 
 
 def fade_time(radius, depth=math.inf):
