@@ -21,6 +21,33 @@ def _fcurves(obj):
     return () if bag is None else tuple(bag.fcurves)
 
 
+# A frame change reads each object's F-curves once: the floating handler (frame_change_pre)
+# opens it, the updater's (frame_change_post) closes it, and the floating pose and the wake of
+# that frame share one Track. Blender only evaluates the depsgraph between the two; outside a
+# frame change every call reads the F-curves anew.
+_frame_tracks = None  # {session_uid: Track} while a frame change runs
+
+
+def begin_frame():
+    global _frame_tracks
+    _frame_tracks = {}
+
+
+def end_frame():
+    global _frame_tracks
+    _frame_tracks = None
+
+
+def track(obj):
+    """Track(obj), read once per object during a frame change."""
+    if _frame_tracks is None:
+        return Track(obj)
+    found = _frame_tracks.get(obj.session_uid)
+    if found is None:
+        found = _frame_tracks[obj.session_uid] = Track(obj)
+    return found
+
+
 class Track:
     """The object's location and XYZ Euler rotation at any (sub)frame: each channel from its
     F-curve if it has one, else the value it holds."""
@@ -29,6 +56,7 @@ class Track:
         curves = {(fc.data_path, fc.array_index): fc for fc in _fcurves(obj) if not fc.mute}
         self._curves = [curves.get(c) for c in CHANNELS]
         self._static = [getattr(obj, path)[i] for path, i in CHANNELS]
+        self._signature = None
 
     def values(self, frame):
         """(location (3,), rotation (3,)) at `frame`."""
@@ -40,21 +68,27 @@ class Track:
 
     def signature(self):
         """Bytes that change whenever the motion may: the static values and every animated
-        channel's keys, handles, interpolation and extrapolation."""
+        channel's keys, handles, interpolation and extrapolation (read once per Track)."""
+        if self._signature is None:
+            self._signature = self._read_signature()
+        return self._signature
+
+    def _read_signature(self):
         held = [s for c, s in zip(self._curves, self._static, strict=True) if c is None]
         parts = [np.array(held).tobytes()]  # an animated channel holds its current value
         for fc in self._curves:
             if fc is None:
                 parts.append(b"-")
                 continue
-            n = len(fc.keyframe_points)
-            keys = np.empty(6 * n)
+            points = fc.keyframe_points
+            n = len(points)
+            keys = np.empty(7 * n)  # co, handles (2 floats each), interpolation (as an int)
             for i, prop in enumerate(("co", "handle_left", "handle_right")):
-                block = np.empty(2 * n)
-                fc.keyframe_points.foreach_get(prop, block)
-                keys[2 * i * n : 2 * (i + 1) * n] = block
-            kinds = [k.interpolation for k in fc.keyframe_points]
-            parts += [keys.tobytes(), fc.extrapolation.encode(), "".join(kinds).encode()]
+                points.foreach_get(prop, keys[2 * i * n : 2 * (i + 1) * n])
+            kinds = np.empty(n, np.int32)
+            points.foreach_get("interpolation", kinds)  # the enum's index: no loop over keys
+            keys[6 * n :] = kinds
+            parts += [keys.tobytes(), fc.extrapolation.encode()]
             parts.append(str(len(fc.modifiers)).encode())
         return b"|".join(parts)
 

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from .. import translate
-from . import floor, horizon_mesh, material, osl, runtime, sun, textures
+from . import animation, floor, horizon_mesh, material, osl, runtime, sun, textures
 from . import mesh as ocean_mesh
 from .oceans import ocean_objects
 
@@ -137,7 +137,10 @@ def settings_changed(obj, scene):
 
 @bpy.app.handlers.persistent
 def on_frame_change(scene, depsgraph=None):
-    update_scene(scene)
+    try:
+        update_scene(scene)
+    finally:  # the frame change's shared F-curve reads end with it (blender/animation.py)
+        animation.end_frame()
 
 
 @bpy.app.handlers.persistent

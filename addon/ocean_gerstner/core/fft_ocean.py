@@ -397,15 +397,18 @@ def unit_vectors(x, y, z, dtype=np.float64, out=None):
     `dtype` if given (x, y and z may be its own components: normalised in place)."""
     x, y, z = (np.asarray(c) for c in (x, y, z))
     work = np.float32 if all(c.dtype == np.float32 for c in (x, y, z)) else np.float64
-    x, y, z = np.broadcast_arrays(*(c.astype(work, copy=False) for c in (x, y, z)))
+    if not (x.shape == y.shape == z.shape and x.dtype == y.dtype == z.dtype == work):
+        x, y, z = np.broadcast_arrays(*(c.astype(work, copy=False) for c in (x, y, z)))
     length = np.square(x, out=np.empty(x.shape, dtype=work))  # an array even for 0-d input
-    length += np.square(y)
-    length += np.square(z)
+    square = np.square(y)
+    length += square
+    length += np.square(z, out=square)
     np.sqrt(length, out=length)
     # A float literal would be cast to float32 first under numpy 2's rules (1e-300 → 0).
-    degenerate = length < (1e-300 if work == np.float64 else np.finfo(np.float32).tiny)
-    any_degenerate = bool(np.any(degenerate))
+    tiny = 1e-300 if work == np.float64 else np.finfo(np.float32).tiny
+    any_degenerate = length.size > 0 and float(length.min()) < tiny  # one pass, no mask
     if any_degenerate:
+        degenerate = length < tiny
         length[degenerate] = 1.0
     inverse = np.divide(1.0, length, out=length)
     v = np.empty(x.shape + (3,), dtype=dtype) if out is None else out
