@@ -32,7 +32,8 @@ def _debug_material(surface):
     from ocean_gerstner.blender.nodes import NodeBuilder, inp, out
 
     mat = bpy.data.materials.new("debug")
-    mat.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # always on from 5.0, where setting it is deprecated
+        mat.use_nodes = True
     mat.node_tree.nodes.clear()
     b = NodeBuilder(mat.node_tree)
     normal, foam = surface(b)

@@ -222,12 +222,13 @@ def poses(obj, scene, frames):
             missing.update(range(block, block + POSE_BLOCK) if whole else [frame])
     if missing:
         todo = sorted(float(f) for f in missing)
+        at = functools.lru_cache(maxsize=None)(lambda t: track.values(t * fps))  # both ask
         found = buoyancy.float_poses(
             world,
             hull_of(s),
             [f / fps for f in todo],
-            position=lambda t: track.values(t * fps)[0][:2],
-            heading=lambda t: float(track.values(t * fps)[1][2]),
+            position=lambda t: at(t)[0][:2],
+            heading=lambda t: float(at(t)[1][2]),
             lock_heading=s.lock_heading,
             response_time=tau,
             time_step=step,

@@ -225,7 +225,8 @@ class KelvinWake:
         # uniform line): a history inside one is steady without its emissions (`_steady_at`).
         self._run_of = _straight_runs(tt, pos, self._steady_tol / 8.0).tolist()
         self._positions_list = pos.tolist()
-        self._sourced = self._chorded = (None, None)  # (t, its source (x, y) / its chord)
+        # (t, its source's (x, y) / its chord / whether its history is one straight run)
+        self._sourced = self._chorded = self._ran = (None, None)
         self._run_boxes = {}  # (speed, heading turns) -> bounds less the source, steady runs
         self._times_list = tt.tolist()  # for bisect: a frame's segment without numpy calls
         self._table_spacing = wake_steady.shortest_wave(b) / wake_steady.NODES_PER_WAVE
@@ -289,13 +290,19 @@ class KelvinWake:
 
     def _run_at(self, t):
         """True if the source's whole history at t lies in one straight run and no ramp weighs
-        the frame (past the start-up, before the end fade)."""
-        tau0 = t - self.ages[-1]  # the oldest emission
-        if (tau0 - self.times[0]) / self._ramp < 1.0 or (self.times[-1] - t) / self._ramp < 1.0:
-            return False
-        last = len(self._times_list) - 2
-        first, now = (min(bisect.bisect_right(self._times_list, x) - 1, last) for x in (tau0, t))
-        return self._run_of[first] == self._run_of[now]
+        the frame (past the start-up, before the end fade); the last t's answer kept."""
+        if self._ran[0] != t:
+            tau0 = t - self.ages[-1]  # the oldest emission
+            ramps = (tau0 - self.times[0]) / self._ramp, (self.times[-1] - t) / self._ramp
+            inside = min(ramps) >= 1.0
+            if inside:
+                last = len(self._times_list) - 2
+                first, now = (
+                    min(bisect.bisect_right(self._times_list, x) - 1, last) for x in (tau0, t)
+                )
+                inside = self._run_of[first] == self._run_of[now]
+            self._ran = t, inside
+        return self._ran[1]
 
     def _source(self, t):
         """The source's (x, y) at t, as floats: the path's linear interpolation (the last t's
@@ -454,9 +461,9 @@ class KelvinWake:
         `spacing` (Δx, Δy), the steps of a uniform grid of which xs, ys are a block (a mesh's:
         xs[i] = xs[0] + i·Δx), takes the block from that grid's world-axes table
         (`wake_steady.GridTable`: built once per speed, heading and spacing, then four slices
-        weighted, a tenth of the gather); otherwise (or where the block leaves that table) it
-        turns the grid's two axes into the boat frame and gathers its table there (no turn per
-        point, in and out: about 40 % less than `evaluate` on the same points)."""
+        weighted, a quarter of the gather or less); otherwise (or where the block leaves that
+        table) it turns the grid's two axes into the boat frame and gathers its table there (no
+        turn per point, in and out: about 40 % less than `evaluate` on the same points)."""
         fields = checks.fields(fields, GRID_FIELDS)
         t = checks.time(t)
         xs, ys = (np.asarray(a, dtype=np.float64).ravel() for a in (xs, ys))

@@ -23,7 +23,7 @@ heading and grid step into world axes at nodes Δ/m apart (m whole: the node ste
 boat-frame one), by Catmull-Rom from the boat-frame table (its error, ~(π/16)⁴ of a λ_s wave,
 is far under the bilinear one). The vertices then land on every m-th node at one sub-node offset
 for the whole grid: a frame is four slices of the table, weighted, with no per-vertex index,
-gather or turn (`GridTable.block`, about a tenth of the gather's cost).
+gather or turn (`GridTable.block`: a quarter to an eighth of the gather's time).
 """
 
 import math
