@@ -170,7 +170,10 @@ def wake_cost(quick=False, log=print):
     timed (the switch itself tags the depsgraph, which playback never does). Stepping one
     frame per state in turn, as this bench did before, measured no playback: each floating
     frame then met the response's past planes of frames never played and fitted 1.5–2 new
-    ones, where playback fits one. Also the medians of the floating handler's step
+    ones, where playback fits one. Also, paired by round, the median over rounds of each
+    round's boat-frame median against the same round's ocean-alone one (the three states play
+    within a second of each other, so the machine's drift between rounds cancels; a difference
+    of whole-run medians keeps it). Also the medians of the floating handler's step
     (`blender.floating.update_scene`) and of the wake's (`blender.wakes.add`), timed inside
     those frames: on a loaded machine the difference of frame medians is noisier than they
     are. Needs the bpy wheel (None without it)."""
@@ -207,23 +210,32 @@ def wake_cost(quick=False, log=print):
             # From frame 2 the wake's (rounds + 1)·(RUN + 1) frames stay in its path's range.
             cursors = [2 + (len(STATES) - 1 - s) * STATE_FRAMES for s in range(len(STATES))]
             samples = {name: [] for name, _, _ in STATES}
+            by_round = {name: [] for name, _, _ in STATES}  # each round's frame median, per state
             for i in range(rounds + 1):  # round 0: builds the wake and the floating planes
                 for s in (np.arange(len(STATES)) + i) % len(STATES):
                     name, floats, wakes_on = STATES[s]
                     boat.ocean_float.enabled, boat.ocean_float.wake = floats, wakes_on
+                    this_round = []
                     for j in range(RUN + 1):
                         timing[0] = (floats, wakes_on) if i > 0 and j > 0 else None
                         start = time.perf_counter()
                         scene.frame_set(cursors[s])
                         if timing[0] is not None:
-                            samples[name].append(time.perf_counter() - start)
+                            this_round.append(time.perf_counter() - start)
                         cursors[s] += 1
+                    samples[name] += this_round
+                    if this_round:
+                        by_round[name].append(float(np.median(this_round)))
                 timing[0] = None
             ms = {name: 1e3 * float(np.median(v)) for name, v in samples.items()}
             for step, v in step_ms.items():
                 ms[step] = float(np.median(v))
                 v.clear()
+            # Each round's boat frames against the same round's ocean frames (played within a
+            # second of each other): the machine's drift between rounds cancels.
+            alone, boat_frames = (np.array(by_round[STATES[k][0]]) for k in (0, -1))
             row = {"history": history, "radius": radius, "rounds": rounds, "ms": ms}
+            row["paired"] = float(np.median(boat_frames / alone - 1.0))
             rows.append(row)
             log(" ".join(wake_table([row])[-1:]))
     finally:
@@ -237,8 +249,8 @@ def wake_table(rows):
     lines = [
         "| wake history, radius | ocean alone | + floating boat | + its wake | wake / frame "
         "| boat (float + wake) / frame | wake step | wake step / frame | float step "
-        "| (float + wake step) / frame |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| (float + wake step) / frame | boat / frame, paired by round |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         alone, floats, wake_ms = (r["ms"][name] for name, _, _ in STATES)
@@ -254,6 +266,8 @@ def wake_table(rows):
             lines[-1] += " | |"
         else:
             lines[-1] += f" {afloat:.1f} ms | {(afloat + step) / alone:.0%} |"
+        paired = r.get("paired")  # absent from rows measured before it was
+        lines[-1] += f" {paired:+.0%} |" if paired is not None else " |"
     return lines
 
 

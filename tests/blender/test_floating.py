@@ -159,6 +159,29 @@ def test_kept_poses_follow_every_edit_they_depend_on(scene):
         np.testing.assert_array_equal(now, pose(fresh=True), err_msg=name)
 
 
+def test_the_frame_handler_poses_on_the_sea_the_ocean_shows(scene):
+    # surface.shown_surface (the handler's fast path) is the surface local_surface gives for
+    # the current settings, or None where it could not know it: before any update, after a
+    # switch between viewport and render engines, with an error.
+    from ocean_gerstner.blender import runtime, surface
+
+    ocean, _ = _moving_boat(scene)
+    scene.frame_set(5)
+    assert surface.shown_surface(ocean) is surface.local_surface(ocean)
+    ocean.ocean_gerstner.wind_speed = 12.0  # the edit updates the ocean at once
+    assert surface.shown_surface(ocean) is surface.local_surface(ocean)
+    runtime.flags.rendering = True
+    try:
+        assert surface.shown_surface(ocean) is None  # the last update drew the viewport
+    finally:
+        runtime.flags.rendering = False
+    ocean.ocean_gerstner.last_error = "Ocean: something"
+    assert surface.shown_surface(ocean) is None
+    ocean.ocean_gerstner.last_error = ""
+    runtime.clear()
+    assert surface.shown_surface(ocean) is None  # nothing evaluated yet
+
+
 def test_bake_writes_the_live_motion_as_keyframes_and_stops_floating(scene):
     import bpy
 

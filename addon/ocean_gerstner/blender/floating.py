@@ -196,11 +196,13 @@ class FloatFrame(NamedTuple):
     tilt: np.ndarray
 
 
-def poses(obj, scene, frames):
+def poses(obj, scene, frames, shown=False):
     """FloatFrame of floating `obj` at each frame, as core.buoyancy.float_poses gives it.
     ValueError if it cannot float (no ocean, a tilted ocean, bad settings). Poses are kept
     while what they depend on stays; a whole frame not kept is posed with the rest of its
-    aligned POSE_BLOCK (one solve for their planes): a frame's pose is its own either way."""
+    aligned POSE_BLOCK (one solve for their planes): a frame's pose is its own either way.
+    `shown`: on the sea the ocean's last update evaluated when it is the current one
+    (surface.shown_surface: the frame handler's case)."""
     s = obj.ocean_float
     if s.ocean is None or not is_ocean(s.ocean):
         raise ValueError(NO_OCEAN)
@@ -208,7 +210,8 @@ def poses(obj, scene, frames):
         raise ValueError(f"rotation mode {obj.rotation_mode}: floating needs XYZ Euler")
     if obj.parent is not None:
         raise ValueError("it has a parent: floating objects must be unparented")
-    world = surface.world_surface(s.ocean, scene)
+    local = surface.shown_surface(s.ocean) if shown else None
+    world = surface.world_surface(s.ocean, scene, local=local)
     fps = animation.fps(scene)
     track = animation.track(obj)
     tau, step = response(s.response_time, fps)
@@ -309,7 +312,7 @@ def apply(obj, scene):
         _set_error(s, "")
         return
     try:
-        (pose,) = poses(obj, scene, [scene.frame_current_final])
+        (pose,) = poses(obj, scene, [scene.frame_current_final], shown=True)
     except (ValueError, RuntimeError, MemoryError, NotImplementedError) as exc:
         stop(obj)
         _set_error(s, f"{obj.name}: {exc}")

@@ -23,6 +23,9 @@ class OceanRuntime:
         self.no_foam = None  # (M,) float32 zeros, written when foam is off
         self.foam_zeroed = False  # the mesh's foam attribute holds no_foam already
         self.written = None  # state of the last write
+        # (render, engine) the updater last evaluated: the sea the ocean shows, for floating
+        # objects posed before the next frame's update (blender/surface.py, shown_surface)
+        self.shown = None
 
     def engine(self, model, detail, steepness):
         """(key, engine) of `model` built from (detail, steepness); built on first use."""

@@ -41,6 +41,21 @@ def local_surface(obj, render=None):
     return query.as_surface(engine.surface())
 
 
+def shown_surface(obj):
+    """The local surface of the engine ocean `obj`'s last update evaluated, if that is the one
+    local_surface would give now, else None. It is, while the ocean plays live with no provider
+    and no error, for the drawing being updated (viewport or render): every settings edit
+    updates the ocean at once (update callbacks, and after a batch of edits), and frame
+    handlers read the settings a frame's evaluation left, as that update did. Saves a floating
+    object's frame the settings' ~25 reads."""
+    s = obj.ocean_gerstner
+    shown = runtime.of(obj.data).shown
+    if shown is None or SURFACE_PROVIDERS or s.playback != "LIVE" or s.last_error:
+        return None
+    render, engine = shown
+    return query.as_surface(engine.surface()) if render == updater.rendering() else None
+
+
 class WorldSurface:
     """A local Surface seen in world xy and scene seconds (a query.Surface itself): world
     rest = A·local + b, world vectors = L·local vectors (L the object's 3×3 matrix, A its xy
@@ -129,14 +144,15 @@ class _WorldTimes:
 _worlds = {}  # (local surface, transform, clock) -> its WorldSurface, the last few kept
 
 
-def world_surface(obj, scene, render=None):
+def world_surface(obj, scene, render=None, local=None):
     """WorldSurface of ocean `obj` in `scene`, in scene seconds (frame / fps); the same object
-    while the ocean's surface, transform and clock stay (frames reuse what it keeps)."""
+    while the ocean's surface, transform and clock stay (frames reuse what it keeps). `local`:
+    its local surface if the caller has it (shown_surface), else local_surface's."""
     s = obj.ocean_gerstner
     # ocean_time(frame) = frame/fps·speed + offset: linear in the scene time frame/fps.
     offset = translate.ocean_time(0.0, 1.0, s)
     speed = translate.ocean_time(1.0, 1.0, s) - offset
-    local = local_surface(obj, render)
+    local = local_surface(obj, render) if local is None else local
     matrix = np.array(obj.matrix_world)
     key = (id(local), matrix.tobytes(), speed, offset)
     world = _worlds.get(key)

@@ -64,6 +64,7 @@ def _update(obj, scene, force):
     model = translate.model_of(s)
     state = runtime.of(obj.data)  # this ocean's engines, prepared points and last write
     engine_key, engine = state.engine(model, translate.engine_detail(s, render), s.steepness)
+    state.shown = render, engine
     t = scene_time(scene, s)
     translate.check_loop(s, scene.render.fps / scene.render.fps_base)
     if model.textured:  # drawn from images on the horizon mesh
