@@ -13,6 +13,7 @@ shown, not the sea.
 """
 
 import bisect
+import concurrent.futures
 import math
 
 import bpy
@@ -20,7 +21,7 @@ import numpy as np
 
 from .. import translate
 from ..core import wake as core_wake
-from . import animation, updater
+from . import animation, runtime, updater
 
 _cache = {}  # source session_uid -> (what it was built from, build number, KelvinWake)
 _builds = [0]
@@ -101,9 +102,24 @@ def surface_hook(ocean, scene, t):
     if not wakes:
         return None
     matrix = np.array(ocean.matrix_world)
-    return tuple(keys), lambda rest, pos, normals, foam: add(
-        wakes, matrix, t, rest, pos, normals, foam
+    # The wakes' fields need the mesh's rest points only: they are found on the wake thread
+    # while the ocean evaluates (its transforms leave a core idle for part of it).
+    rest = runtime.of(ocean.data).rest
+    planned = _thread().submit(_fields, wakes, matrix, t, rest)
+    return tuple(keys), lambda rest_now, pos, normals, foam: add(
+        wakes, matrix, t, rest_now, pos, normals, foam, (rest, planned)
     )
+
+
+_worker = []  # the wake thread: one, so one frame's fields at a time, in order
+
+
+def _thread():
+    if not _worker:
+        _worker.append(
+            concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="ocean_wake")
+        )
+    return _worker[0]
 
 
 def _times(m, v):
@@ -141,11 +157,57 @@ def _grid_axes(rest):
     return axes
 
 
-def add(wakes, matrix, t, rest, positions, normals, foam):
+def add(wakes, matrix, t, rest, positions, normals, foam, planned=None):
     """Add the wakes at ocean time t to an ocean with object matrix `matrix` (upright): the
     displacement to the positions, the slopes to the normals, the foam as a maximum. Only the
     rest points inside each wake's visible bounds are evaluated and touched: on the mesh's grid
-    a block of rows and columns (views, no gather), else the points selected one by one."""
+    a block of rows and columns (views, no gather), else the points selected one by one.
+    `planned`: (rest points, future of their `_fields`) started by surface_hook, used if they
+    are these; every `_fields` runs on the wake thread (never two at once)."""
+    if planned is not None and planned[0] is rest:
+        axes, parts = planned[1].result()
+    else:
+        axes, parts = _thread().submit(_fields, wakes, matrix, t, rest).result()
+    if axes is None:
+        pos_v, normals_v = positions, normals  # indexed by an index array
+    else:
+        n = len(axes[0])
+        pos_v, normals_v = positions.reshape(n, n, 3), normals.reshape(n, n, 3)
+    foam_out = None
+    for inside, shift, grad, wake_foam in parts:
+        pv, nv = pos_v[inside], normals_v[inside]  # views of a grid's block, else copies
+        for c in range(3):
+            pv[..., c] += shift[c]
+        # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
+        # in float32, as the normals are written. Component by component: numpy's loops then
+        # run along a block's rows, where over the (..., 3) axis they run 3 elements at a time
+        # (but for the length, one einsum: 12 % less than squares and sums on a block's
+        # strided views, bit for bit the same). Unit normals in, so no length is zero.
+        nx, ny, nz = (nv[..., c] for c in range(3))
+        nx -= nz * grad[0]
+        ny -= nz * grad[1]
+        scale = np.einsum("...i,...i->...", nv, nv)
+        np.sqrt(scale, out=scale)
+        np.divide(1, scale, out=scale)
+        for c in (nx, ny, nz):
+            c *= scale
+        if axes is None:  # gathered copies (the grid's block is a view, already written)
+            pos_v[inside], normals_v[inside] = pv, nv
+        if wake_foam is not None:
+            if foam_out is None:
+                foam_out = foam.copy()
+            foam_v = foam_out if axes is None else foam_out.reshape(n, n)
+            foam_v[inside] = np.maximum(foam_v[inside], wake_foam)
+    return foam if foam_out is None else foam_out
+
+
+def _fields(wakes, matrix, t, rest):
+    """(`rest`'s grid axes or None, and per wake with anything to add at ocean time t: where
+    (the grid's block of rows and columns, or point indices), displacement (3, ...) and slope
+    (2, ...) float32 in the ocean's local axes and units, foam or None). Nothing when `rest`
+    is None."""
+    if rest is None:
+        return None, []
     lin = matrix[:3, :3]
     a, b = lin[:2, :2], matrix[:2, 3]
     # An unrotated, unscaled ocean (the usual): world = local + offset, and the wake's vectors
@@ -153,13 +215,10 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
     plain = lin.tolist() == _IDENTITY
     lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     axes = _grid_axes(rest)
-    if axes is None:
-        grid = rest, positions, normals  # indexed by an index array
-    else:
+    if axes is not None:
         n = len(axes[0])
-        grid = rest.reshape(n, n, 3), positions.reshape(n, n, 3), normals.reshape(n, n, 3)
-    rest_v, pos_v, normals_v = grid
-    foam_out = None
+        rest_v = rest.reshape(n, n, 3)
+    parts = []
     for built in wakes:
         box = built.visible_bounds(t)
         if box is None:
@@ -182,6 +241,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             )
             if not inside.size:
                 continue
+            block = rest[inside]
         else:
             ax, ay = axes[3]  # as lists: bisect, no numpy call per bound
             (i0, j0), (i1, j1) = (
@@ -194,13 +254,13 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             if i1 <= i0 or j1 <= j0:
                 continue
             inside = slice(i0, i1), slice(j0, j1)
+            block = rest_v[inside]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
         if axes is not None and plain:  # a world grid: a block of its table, or its axes turned
             xs, ys = axes[0][inside[0]] + b[0], axes[1][inside[1]] + b[1]
             f = built.evaluate_grid(xs, ys, t, fields, spacing=axes[2])
             shift, grad = f["displacement"], f["gradient"]  # float32 planes (c, rows, columns)
         else:
-            block = rest_v[inside]
             xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]
             f = built.evaluate((xy if plain else _times(a, xy)) + b, t, fields)
             shift, grad = f["displacement"], f["gradient"]
@@ -209,30 +269,8 @@ def add(wakes, matrix, t, rest, positions, normals, foam):
             shift, grad = (v.T.astype(np.float32).reshape(-1, *shape) for v in (shift, grad))
             if "foam" in f:
                 f["foam"] = f["foam"].reshape(shape)
-        pv, nv = pos_v[inside], normals_v[inside]  # views of a grid's block, else copies
-        for c in range(3):
-            pv[..., c] += shift[c]
-        # Heights add, so slopes add: n ∝ (n_xy − n_z·∇η, n_z), ∇η in local axes and units;
-        # in float32, as the normals are written. Component by component: numpy's loops then
-        # run along a block's rows, where over the (..., 3) axis they run 3 elements at a time
-        # (but for the length, one einsum: 12 % less than squares and sums on a block's
-        # strided views, bit for bit the same). Unit normals in, so no length is zero.
-        nx, ny, nz = (nv[..., c] for c in range(3))
-        nx -= nz * grad[0]
-        ny -= nz * grad[1]
-        scale = np.einsum("...i,...i->...", nv, nv)
-        np.sqrt(scale, out=scale)
-        np.divide(1, scale, out=scale)
-        for c in (nx, ny, nz):
-            c *= scale
-        if axes is None:  # gathered copies (the grid's block is a view, already written)
-            pos_v[inside], normals_v[inside] = pv, nv
-        if "foam" in f:
-            if foam_out is None:
-                foam_out = foam.copy()
-            foam_v = foam_out if axes is None else foam_out.reshape(n, n)
-            foam_v[inside] = np.maximum(foam_v[inside], f["foam"])
-    return foam if foam_out is None else foam_out
+        parts.append((inside, shift, grad, f.get("foam")))
+    return axes, parts
 
 
 @bpy.app.handlers.persistent
@@ -253,3 +291,5 @@ def unregister():
     while surface_hook in updater.SURFACE_HOOKS:
         updater.SURFACE_HOOKS.remove(surface_hook)
     _cache.clear()
+    while _worker:
+        _worker.pop().shutdown(wait=True)
