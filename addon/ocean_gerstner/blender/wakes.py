@@ -15,6 +15,7 @@ shown, not the sea.
 import bisect
 import concurrent.futures
 import math
+from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -132,11 +133,22 @@ _grid_memo = [None, None]  # [the rest array last seen, its grid axes or None]
 _IDENTITY = np.eye(3).tolist()
 
 
+class GridAxes(NamedTuple):
+    """A mesh grid's axes: `x` (n,), `y` (n,) float64, their mean `steps` (Δx, Δy) (the same
+    for every block: its world table's key) and the axes as lists (`x_list`, `y_list`, for
+    bisect: no numpy call per bound)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    steps: tuple
+    x_list: list
+    y_list: list
+
+
 def _grid_axes(rest):
-    """(x (n,), y (n,), (Δx, Δy), [x, y as lists]) float64 axes, mean steps and the axes as
-    lists if `rest` (M, 3) is an n × n grid in the mesh's order
-    (vertex i·n + j at (x_i, y_j), both increasing), else None. Remembered for the array the
-    updater keeps between frames, so a wake's region is two index ranges, found by bisection."""
+    """GridAxes if `rest` (M, 3) is an n × n grid in the mesh's order (vertex i·n + j at
+    (x_i, y_j), both increasing), else None. Remembered for the array the updater keeps
+    between frames, so a wake's region is two index ranges, found by bisection."""
     if _grid_memo[0] is rest:
         return _grid_memo[1]
     n = math.isqrt(len(rest))
@@ -150,9 +162,9 @@ def _grid_axes(rest):
             and np.array_equal(g[..., 0], np.broadcast_to(x[:, None], (n, n)))
             and np.array_equal(g[..., 1], np.broadcast_to(y[None, :], (n, n)))
         ):
-            # With the grid's steps, the same for every block (its world table's key).
-            axes = x.astype(np.float64), y.astype(np.float64)
-            axes += (tuple(float(a[-1] - a[0]) / (n - 1) for a in axes), [a.tolist() for a in axes])
+            x, y = x.astype(np.float64), y.astype(np.float64)
+            steps = tuple(float(a[-1] - a[0]) / (n - 1) for a in (x, y))
+            axes = GridAxes(x, y, steps, x.tolist(), y.tolist())
     _grid_memo[:] = rest, axes
     return axes
 
@@ -171,7 +183,7 @@ def add(wakes, matrix, t, rest, positions, normals, foam, planned=None):
     if axes is None:
         pos_v, normals_v = positions, normals  # indexed by an index array
     else:
-        n = len(axes[0])
+        n = len(axes.x)
         pos_v, normals_v = positions.reshape(n, n, 3), normals.reshape(n, n, 3)
     foam_out = None
     for inside, shift, grad, wake_foam in parts:
@@ -215,7 +227,7 @@ def _fields(wakes, matrix, t, rest):
     lin_inv, a_inv = (None, None) if plain else (np.linalg.inv(lin), np.linalg.inv(a))
     axes = _grid_axes(rest)
     if axes is not None:
-        n = len(axes[0])
+        n = len(axes.x)
         rest_v = rest.reshape(n, n, 3)
     parts = []
     for built in wakes:
@@ -242,7 +254,7 @@ def _fields(wakes, matrix, t, rest):
                 continue
             block = rest[inside]
         else:
-            ax, ay = axes[3]  # as lists: bisect, no numpy call per bound
+            ax, ay = axes.x_list, axes.y_list
             (i0, j0), (i1, j1) = (
                 (bisect.bisect_left(ax, lo[0]), bisect.bisect_left(ay, lo[1])),
                 (
@@ -256,8 +268,8 @@ def _fields(wakes, matrix, t, rest):
             block = rest_v[inside]
         fields = ("displacement", "gradient") + (("foam",) if built.foam_decay > 0 else ())
         if axes is not None and plain:  # a world grid: a block of its table, or its axes turned
-            xs, ys = axes[0][inside[0]] + b[0], axes[1][inside[1]] + b[1]
-            f = built.evaluate_grid(xs, ys, t, fields, spacing=axes[2])
+            xs, ys = axes.x[inside[0]] + b[0], axes.y[inside[1]] + b[1]
+            f = built.evaluate_grid(xs, ys, t, fields, spacing=axes.steps)
             shift, grad = f["displacement"], f["gradient"]  # float32 planes (c, rows, columns)
         else:
             xy, shape = block[..., :2].reshape(-1, 2), block.shape[:-1]

@@ -199,7 +199,7 @@ class FFTSurface:
         self.ocean = ocean
         self._k_top = float(k[weight > 0].max(initial=0.0))  # the shortest wave summed
         self._cached = {}  # (kind, t) -> coefficients: a solve evaluates one t several times
-        self._group_terms = None  # at_times' multiplier products, built on first use
+        self._grouped = None  # at_times' terms (`_group_terms`)
         self._bands = {}  # k_max -> band-limited copy
 
     def band_limited(self, k_max):
@@ -240,15 +240,28 @@ class FFTSurface:
         with blas.one_thread():
             for s in range(0, len(pts), block):
                 p = pts[s : s + block]
-                ey = np.exp(1j * phase.wrapped(p[:, 1:] * self._my_dk)).astype(
-                    self._complex, copy=False
-                )
-                ex = np.exp(1j * phase.wrapped(p[:, :1] * self._mx_dk)).astype(
-                    self._complex, copy=False
-                )
+                ey, ex = self._mode_phases(p)
                 rows = (ey @ coefficients).reshape(len(p), f, n)
                 out[s : s + block] = np.einsum("pfm,pm->pf", rows, ex).real
         return out
+
+    def _mode_phases(self, pts):
+        """(e^{i·my·y} (..., ky), e^{i·mx·x} (..., kx)) at points (..., 2) in the tile: the
+        sum's separable factors, in its precision."""
+        ey = np.exp(1j * phase.wrapped(pts[..., 1:] * self._my_dk))
+        ex = np.exp(1j * phase.wrapped(pts[..., :1] * self._mx_dk))
+        return ey.astype(self._complex, copy=False), ex.astype(self._complex, copy=False)
+
+    def _group_terms(self):
+        """at_times' terms, built on first use: the multipliers of D (x, y, z), ∂Dx/∂x, ∂Dx/∂y,
+        ∂Dy/∂y [ky, field, kx]; A and B [ky, kx] (h̃ = A·cos ωt + B·sin ωt); ω's index [ky, kx]."""
+        if self._grouped is None:
+            self._grouped = (
+                self._jac_multipliers[:, :6].astype(self._complex),
+                *(np.ascontiguousarray(v.T, dtype=self._complex) for v in (self._a, self._b)),
+                np.ascontiguousarray(self._omega_index.T),
+            )
+        return self._grouped
 
     def _local(self, points_xy):
         # The tile repeats: reduce to one period so the mode phases stay small.
@@ -269,7 +282,7 @@ class FFTSurface:
 
     def at_times(self, times):
         times = np.asarray(times, dtype=np.float64)
-        terms = len(self._omega_index) * self._omega_index.shape[1] * 6
+        terms = 6 * self._omega_index.size  # coefficients per time
         if len(times) * terms * np.dtype(self._complex).itemsize > _FFT_BLOCK_BYTES:
             return _OneTimeAtATime(self, times)  # a whole tile's modes: a time's own coefficients
         return _FFTTimes(self, times)
@@ -372,15 +385,7 @@ class _FFTTimes:
 
     def __init__(self, surface, times):
         self._s = s = surface
-        if s._group_terms is None:
-            # The fields D (x, y, z), ∂Dx/∂x, ∂Dx/∂y, ∂Dy/∂y: multipliers [ky, field, kx]; A, B
-            # and ω's index [ky, kx] (h̃ = A·cos ωt + B·sin ωt).
-            s._group_terms = (
-                s._jac_multipliers[:, :6].astype(s._complex),
-                *(np.ascontiguousarray(v.T, dtype=s._complex) for v in (s._a, s._b)),
-                np.ascontiguousarray(s._omega_index.T),
-            )
-        m, a, b, index = s._group_terms
+        m, a, b, index = s._group_terms()
         theta = phase.wrapped(np.multiply.outer(times, s._omega_distinct))
         real = np.float32 if s._complex == np.complex64 else np.float64
         c, sn = (f(theta).astype(real).take(index, axis=1) for f in (np.cos, np.sin))
@@ -392,8 +397,7 @@ class _FFTTimes:
         s = self._s
         n = len(s._mx_dk)
         pts = np.remainder(points, s.period)
-        ey = np.exp(1j * phase.wrapped(pts[..., 1:] * s._my_dk)).astype(s._complex, copy=False)
-        ex = np.exp(1j * phase.wrapped(pts[..., :1] * s._mx_dk)).astype(s._complex, copy=False)
+        ey, ex = s._mode_phases(pts)
         with blas.one_thread():
             rows = ey @ self._coefficients[..., : fields * n]
         k, p = pts.shape[:2]

@@ -251,16 +251,13 @@ class KelvinWake:
         # every emission lives and no ramp weighs it (the general case's factors are all 1).
         start = ((tau[-1] - self.times[0]) / self._ramp, (self.times[-1] - tau[0]) / self._ramp)
         if min(start) >= 1.0:
-            pos = np.stack([np.interp(tau, self.times, xy) for xy in self._columns], 1)
-            segment = np.searchsorted(self.times, tau, side="right") - 1
-            speed = self._speed[np.clip(segment, 0, len(self._speed) - 1)]
-            pos.flags.writeable = speed.flags.writeable = False
-            return self._all_ages, self._weights, pos, speed
-        live = np.flatnonzero((tau > self.times[0]) & (tau < self.times[-1]))
-        tau = tau[live]
-        weights = self._weights[live].copy()
-        weights *= 1.0 - _smooth_fade((tau - self.times[0]) / self._ramp)
-        weights *= 1.0 - _smooth_fade((self.times[-1] - tau) / self._ramp)
+            live, weights = self._all_ages, self._weights
+        else:
+            live = np.flatnonzero((tau > self.times[0]) & (tau < self.times[-1]))
+            tau = tau[live]
+            weights = self._weights[live].copy()
+            weights *= 1.0 - _smooth_fade((tau - self.times[0]) / self._ramp)
+            weights *= 1.0 - _smooth_fade((self.times[-1] - tau) / self._ramp)
         pos = np.stack([np.interp(tau, self.times, xy) for xy in self._columns], 1)
         segment = np.searchsorted(self.times, tau, side="right") - 1
         out = live, weights, pos, self._speed[np.clip(segment, 0, len(self._speed) - 1)]
@@ -379,11 +376,14 @@ class KelvinWake:
         if self._chorded[0] != t:
             x1, y1 = self._source(t)
             x0, y0 = _on_path(self._times_list, self._positions_list, t - self.ages[-1])
-            length = math.hypot(x1 - x0, y1 - y0)
-            speed = round(length / self.history / self._speed_step) * self._speed_step
-            heading = ((x1 - x0) / length, (y1 - y0) / length) if length > 0 else (1.0, 0.0)
-            self._chorded = t, (speed, np.array(heading))
+            self._chorded = t, self._from_chord(x1 - x0, y1 - y0)
         return self._chorded[1]
+
+    def _from_chord(self, dx, dy):
+        """(speed rounded to its step, heading (2,)) of a history whose chord is (dx, dy)."""
+        length = math.hypot(dx, dy)
+        speed = round(length / self.history / self._speed_step) * self._speed_step
+        return speed, np.array([dx / length, dy / length] if length > 0 else [1.0, 0.0])
 
     def _table_fits(self, speed):
         fits = self._fits.get(speed)
@@ -399,10 +399,8 @@ class KelvinWake:
             len(live) != len(self.ages) or not np.array_equal(weights, self._weights)
         ):
             return None  # start-up or end within the history: the ramps weigh emissions
-        chord = pos[0] - pos[-1]  # ages[0] = 0 (the source now), ages[-1] = history
-        length = math.hypot(*chord)
-        speed = round(length / self.history / self._speed_step) * self._speed_step
-        heading = chord / length if length > 0 else np.array([1.0, 0.0])
+        # ages[0] = 0 (the source now), ages[-1] = history
+        speed, heading = self._from_chord(*(pos[0] - pos[-1]).tolist())
         track = pos[0] - np.outer(self.ages, speed * heading)
         if np.abs(pos - track).max() > self._steady_tol:
             return None

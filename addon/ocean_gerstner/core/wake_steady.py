@@ -117,8 +117,11 @@ class BoatFrameTable:
         values = np.take(self._table, corners, axis=0)  # (4, M, R)
         # einsum, not matmul (no BLAS threads woken for a small product), in the table's
         # float32: mixed with float64 weights it runs ~4× slower.
-        out = np.einsum("cm,cmr->rm", weights, values)
-        sign = np.where(y < 0, np.float32(-1), np.float32(1))
+        return self._signed(np.einsum("cm,cmr->rm", weights, values), y)
+
+    def _signed(self, out, y):
+        """`out` (R, M) gathered at |y'|, its odd rows turned to the sign of y' (in place)."""
+        sign = np.where(np.asarray(y) < 0, np.float32(-1), np.float32(1))
         for row in ODD_ROWS:
             if row < self.rows:
                 out[row] *= sign
@@ -146,12 +149,9 @@ class BoatFrameTable:
         jj = np.clip(j.astype(np.intp)[None] + np.arange(1, 5)[:, None], 0, self.ny + 3)
         index = (ii[:, None] * (self.ny + 4) + jj[None]).reshape(16, -1)
         weights = (wx[:, None] * wy[None]).reshape(16, -1).astype(np.float32)
-        out = np.einsum("cm,cmr->rm", weights, np.take(self._mirrored, index, axis=0))
-        sign = np.where(np.asarray(y) < 0, np.float32(-1), np.float32(1))
-        for row in ODD_ROWS:
-            if row < self.rows:
-                out[row] *= sign
-        return out
+        return self._signed(
+            np.einsum("cm,cmr->rm", weights, np.take(self._mirrored, index, axis=0)), y
+        )
 
 
 def _catmull_rom(f):
@@ -190,6 +190,7 @@ class GridTable:
         self.nbytes = 4 * rows * self.nodes
         self._boat, self._turn, self._chop = boat, (ex, ey), np.float32(choppiness)
         self._sub = None  # filled on first use (`fill`)
+        self._scratch = {}  # block shape -> work buffer (one thread evaluates a wake at a time)
 
     def fill(self):
         """Resample the boat-frame table at the nodes (Catmull-Rom), in slabs of x columns."""
@@ -232,8 +233,11 @@ class GridTable:
                 return None
             corners.append(((q0, slice(i0, i0 + n)), (q1, slice(i1, i1 + n)), q - k))
         (xa, xb, fx), (ya, yb, fy) = corners
-        out = np.empty((self.rows, *shape), np.float32)
-        tmp = np.empty_like(out)
+        out = np.empty((self.rows, *shape), np.float32)  # the caller's
+        tmp = self._scratch.get(shape)  # a frame's work buffer, kept for the block's shape
+        if tmp is None:
+            self._scratch.clear()
+            tmp = self._scratch[shape] = np.empty_like(out)
         weighted = (
             (xa, ya, (1 - fx) * (1 - fy)),
             (xb, ya, fx * (1 - fy)),
